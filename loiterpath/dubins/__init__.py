@@ -1,0 +1,8 @@
+"""Exact shortest Dubins paths to a circle (Z. Chen, Automatica 117, 2020), pure and vectorised.
+
+Frame: local, x east, y north, metres; heading in radians from +x, counter-clockwise.
+"""
+
+from .path import DubinsPath, Segment
+
+__all__ = ["DubinsPath", "Segment"]

@@ -1,0 +1,6 @@
+"""From path to mission: waypoints, loiter items and the Plan (see :mod:`loiterpath.mission.plan`)."""
+
+from .items import Mission, MissionItem
+from .plan import Plan
+
+__all__ = ["Mission", "MissionItem", "Plan"]
