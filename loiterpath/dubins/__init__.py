@@ -4,5 +4,8 @@ Frame: local, x east, y north, metres; heading in radians from +x, counter-clock
 """
 
 from .path import DubinsPath, Segment
+from .c2c import shortest_path
+from .dbm import dbm_path_to_circle
 
 __all__ = ["DubinsPath", "Segment"]
+__all__ += ["shortest_path", "dbm_path_to_circle"]

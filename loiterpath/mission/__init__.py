@@ -4,3 +4,4 @@ from .items import Mission, MissionItem
 from .plan import Plan
 
 __all__ = ["Mission", "MissionItem", "Plan"]
+from .planner import make_plan  # noqa: E402,F401  (issue 3: the planner)

@@ -1,0 +1,379 @@
+"""Closed-form candidate paths to a circle, one function per family, shared by the scalar and batch
+solvers.
+
+Every formula is written once and evaluated either on Python floats (``SCALAR``, built on
+:mod:`math`) or on numpy arrays (``VECTOR``); the two give bit-identical results on the same inputs.
+
+Frame: the target circle's centre is the origin, x east, y north, metres; headings are radians from
++x, counter-clockwise. Signs: a turn ``s`` is +1 for L (counter-clockwise), -1 for R; the
+circulation ``sigma`` is +1 for "ccw", -1 for "cw". An arc of turn ``s`` ends on the target circle
+(radius r) with the heading of circulation ``sigma`` exactly when its centre lies at ``k * P/r`` with
+``k = r - s*sigma*rho`` (P the arrival point): ``s*sigma = -1`` is external tangency (|k| = r + rho),
+``s*sigma = +1`` internal (|k| = |r - rho|).
+
+A family function returns a list of candidates ``(length, seg1, seg2, seg3)``: segment lengths in
+metres in flight order for the family's fixed word (zeros where a piece vanishes) and the total
+length, ``inf`` where the candidate does not exist. All candidates returned as finite are real paths
+from the start to the circle; the solver keeps the shortest one that verifies.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+INF = math.inf
+SQRT3 = math.sqrt(3.0)
+#: Turn angles (rad) closer than this to 0 or 2*pi are taken as 0 (a rounded-up "full loop").
+ARC_SNAP = 1e-11
+#: Position tolerance, relative to the problem's scale (max of |start - centre|, r, rho).
+TOL_REL = 1e-10
+#: A verified path must end this close to the circle (relative to scale) with the right heading.
+VERIFY_REL = 1e-9
+#: Candidates within this relative length of the shortest tie; the earliest family wins.
+TIE_REL = 1e-12
+
+
+class _ScalarOps:
+    """Float operations (math module)."""
+
+    scalar = True
+    sqrt = staticmethod(math.sqrt)
+    atan2 = staticmethod(math.atan2)
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+
+    @staticmethod
+    def where(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def pos(x):
+        return x if x > 0.0 else 0.0
+
+
+class _VectorOps:
+    """Array operations (numpy), same semantics as :class:`_ScalarOps` element by element."""
+
+    scalar = False
+    sqrt = staticmethod(np.sqrt)
+    atan2 = staticmethod(np.arctan2)
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    where = staticmethod(np.where)
+
+    @staticmethod
+    def pos(x):
+        return np.where(x > 0.0, x, 0.0)
+
+
+SCALAR = _ScalarOps()
+VECTOR = _VectorOps()
+
+
+def arc_angle(ops, s, ax, ay, bx, by):
+    """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; near-0 and
+    near-2*pi results are snapped to 0."""
+    a = ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by) % TWO_PI
+    return ops.where((a < ARC_SNAP) | (a > TWO_PI - ARC_SNAP), 0.0, a)
+
+
+def turn_center(px, py, hx, hy, rho, s):
+    """Centre of the turn circle of sign ``s`` through (px, py) with heading vector (hx, hy)."""
+    return px - s * rho * hy, py + s * rho * hx
+
+
+def empty(ops, px, py, hx, hy, r, sigma, tol):
+    """The empty path: the start is on the circle with the tangent heading of ``sigma``."""
+    d = ops.sqrt(px * px + py * py)
+    ds = ops.where(d > 0.0, d, 1.0)
+    ex = hx + sigma * py / ds
+    ey = hy - sigma * px / ds
+    ok = (abs(d - r) <= tol) & (ex * ex + ey * ey <= (tol / r) ** 2) & (d > 0.0)
+    return [(ops.where(ok, 0.0, INF), 0.0, 0.0, 0.0)]
+
+
+def single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s, sigma, tol):
+    """One arc of turn ``s``: its circle must touch the target circle (|c1| = |k|)."""
+    k = r - s * sigma * rho
+    K = abs(k)
+    ok = (abs(R1 - K) <= tol) & (K > 2.0 * tol)
+    if ops.scalar and not ok:
+        return [(INF, 0.0, 0.0, 0.0)]
+    R1s = ops.where(ok, R1, 1.0)
+    f = ops.where(k >= 0.0, sigma, -sigma)
+    ex = c1x / R1s
+    ey = c1y / R1s
+    a = rho * arc_angle(ops, s, hx, hy, -f * ey, f * ex)
+    return [(ops.where(ok, a, INF), a, 0.0, 0.0)]
+
+
+def csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol):
+    """First arc (turn ``s1``) onto one of the two lines through the origin tangent to its circle.
+
+    Returns (ok, a, arc1): ``a`` is the signed position (m) of the tangent point along the line,
+    ``arc1`` the first arc's length (m)."""
+    ok = R1 >= rho - tol
+    R1sq = R1 * R1
+    a = asg * ops.sqrt(ops.pos((R1 - rho) * (R1 + rho)))
+    R1s = ops.where(R1sq > 0.0, R1sq, 1.0)
+    ux = (a * c1x + s1 * rho * c1y) / R1s
+    uy = (a * c1y - s1 * rho * c1x) / R1s
+    return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy)
+
+
+def csc_finish(ops, ok, a, arc1, r, rho, tau, bsg, tol):
+    """Straight along the line, then the last arc tangent to the line and to the target circle.
+
+    ``tau`` = s3*sigma (-1 external, +1 internal tangency); ``bsg`` picks the last arc's tangent
+    point b = +-sqrt(k^2 - rho^2) on the line. The last arc's angle is a constant of (tau, bsg)."""
+    K = abs(r - tau * rho)
+    m = ops.sqrt(ops.pos((K - rho) * (K + rho)))
+    g = ops.atan2(m, rho)  # arccos(rho / K)
+    if tau < 0:
+        ang = g if bsg < 0 else TWO_PI - g
+    else:
+        ang = math.pi - g if bsg > 0 else math.pi + g
+    straight = bsg * m - a
+    ok = ok & (straight >= -tol) & (K >= rho - tol)
+    straight = ops.where(straight > tol, straight, 0.0)
+    arc3 = rho * ang
+    return (ops.where(ok, arc1 + straight + arc3, INF), arc1, straight, arc3)
+
+
+def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
+    """Two arcs s1, -s1; the second circle's centre is at 2*rho from the first's and at |k| from the
+    origin (a circle-circle intersection: two candidates)."""
+    s2 = -s1
+    k = r - s2 * sigma * rho
+    K = abs(k)
+    t = 2.0 * rho
+    ysq4 = (t - K + R1) * (t + K - R1) * (K + R1 - t) * (K + R1 + t)
+    R1s = ops.where(R1 > 0.0, R1, 1.0)
+    lim = 8.0 * tol * (R1 + K + t) ** 3
+    ok = (K > 2.0 * tol) & (R1 > tol) & (ysq4 >= -lim)
+    if ops.scalar and not ok:
+        return [(INF, 0.0, 0.0, 0.0)] * 2
+    ex = c1x / R1s
+    ey = c1y / R1s
+    x = (R1 * R1 + K * K - t * t) / (2.0 * R1s)
+    y = ops.sqrt(ops.pos(ysq4)) / (2.0 * R1s)
+    f = ops.where(k >= 0.0, sigma, -sigma)
+    out = []
+    for sg in (1.0, -1.0):
+        c2x = x * ex - sg * y * ey
+        c2y = x * ey + sg * y * ex
+        tx = -s1 * (c2y - c1y)
+        ty = s1 * (c2x - c1x)
+        a1 = rho * arc_angle(ops, s1, hx, hy, tx, ty)
+        a2 = rho * arc_angle(ops, s2, tx, ty, -f * c2y, f * c2x)
+        out.append((ops.where(ok, a1 + a2, INF), a1, a2, 0.0))
+    return out
+
+
+def _stable_roots(ops, b, c, sq):
+    """Both roots (unordered) of 3 z^2 + b z + c = 0 given sq = sqrt(discriminant)."""
+    q = -0.5 * (b + ops.where(b >= 0.0, sq, -sq))
+    qs = ops.where(q != 0.0, q, 1.0)
+    return q / 3.0, ops.where(q != 0.0, c / qs, 0.0)
+
+
+def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
+    """Three arcs s1, -s1, s1 whose junctions are collinear with the origin.
+
+    With c1 at distance R1 from the origin and c3 = K (cos chi, sin chi) in c1's frame, the relation
+    cross(c1, c3)^2 + D^4/16 - rho^2 D^2 = 0 (D = |c3 - c1|) is quadratic in D^2. It is solved in
+    the shifted unknowns v = D^2 - (R1-K)^2 = 4 K R1 sin^2(chi/2) and w = (R1+K)^2 - D^2 =
+    4 K R1 cos^2(chi/2), each from its own quadratic (so a small one is accurate), polished by one
+    Newton step; chi is +-. Four candidates."""
+    s2 = -s1
+    k = r - s1 * sigma * rho
+    K = abs(k)
+    p2 = 16.0 * rho * rho
+    dm = R1 - K
+    dp = R1 + K
+    s4 = 4.0 * K * R1
+    delta = ((2.0 - SQRT3) * R1 * R1 + (2.0 + SQRT3) * K * K - 0.25 * p2) * (
+        (2.0 + SQRT3) * R1 * R1 + (2.0 - SQRT3) * K * K - 0.25 * p2
+    )
+    scale2 = (R1 + K + 2.0 * rho) ** 2
+    ok = (K > 2.0 * tol) & (R1 > tol) & (delta >= -tol * scale2 * (R1 + K + rho)) & (dm * dm <= p2)
+    if ops.scalar and not ok:
+        return [(INF, 0.0, 0.0, 0.0)] * 4
+    sq = 4.0 * ops.sqrt(ops.pos(delta))
+    bv = p2 - 2.0 * (R1 * R1 + 6.0 * R1 * K + K * K)
+    cv = dm * dm * (p2 - dm * dm)
+    bw = -(p2 - 2.0 * (R1 * R1 - 6.0 * R1 * K + K * K))
+    cw = dp * dp * (p2 - dp * dp)
+    va, vb = _stable_roots(ops, bv, cv, sq)
+    wa, wb = _stable_roots(ops, bw, cw, sq)
+    vlo = ops.where(va <= vb, va, vb)
+    vhi = ops.where(va <= vb, vb, va)
+    wlo = ops.where(wa <= wb, wa, wb)
+    whi = ops.where(wa <= wb, wb, wa)
+    R1s = ops.where(R1 > 0.0, R1, 1.0)
+    ex = c1x / R1s
+    ey = c1y / R1s
+    f = ops.where(k >= 0.0, sigma, -sigma)
+    s4s = ops.where(s4 > 0.0, s4, 1.0)
+    out = []
+    for v, w in ((vlo, whi), (vhi, wlo)):
+        use_v = v <= w
+        # Newton step on the accurate (smaller) unknown, each on its own quadratic.
+        z = ops.where(use_v, v, w)
+        bz = ops.where(use_v, bv, bw)
+        cz = ops.where(use_v, cv, cw)
+        dz = 6.0 * z + bz
+        step = ops.where(dz != 0.0, (3.0 * z * z + bz * z + cz) / ops.where(dz != 0.0, dz, 1.0), 0.0)
+        z = ops.where(abs(step) < 1e-6 * (abs(z) + s4), z - step, z)
+        v = ops.where(use_v, z, s4 - z)
+        w = ops.where(use_v, s4 - z, z)
+        okr = ok & (v >= -tol * s4s) & (w >= -tol * s4s)
+        v = ops.pos(v)
+        w = ops.pos(w)
+        u = dm * dm + v
+        hsq = 0.25 * (p2 - u)
+        okr = okr & (hsq >= -tol * (R1 + K + rho) * 4.0) & (u > 0.0)
+        hh = ops.sqrt(ops.pos(hsq))
+        dd = ops.sqrt(ops.where(u > 0.0, u, 1.0))
+        cchi = (w - v) / s4s
+        schi = 2.0 * ops.sqrt(v * w) / s4s
+        for sg in (1.0, -1.0):
+            c3x = K * (cchi * ex - sg * schi * ey)
+            c3y = K * (cchi * ey + sg * schi * ex)
+            wx = c3x - c1x
+            wy = c3y - c1y
+            c2x = 0.5 * (c1x + c3x) - sg * wy * hh / dd
+            c2y = 0.5 * (c1y + c3y) + sg * wx * hh / dd
+            ax = -s1 * (c2y - c1y)
+            ay = s1 * (c2x - c1x)
+            bx = -s2 * (c3y - c2y)
+            by = s2 * (c3x - c2x)
+            a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay)
+            a2 = rho * arc_angle(ops, s2, ax, ay, bx, by)
+            a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x)
+            out.append((ops.where(okr, a1 + a2 + a3, INF), a1, a2, a3))
+    return out
+
+
+def integrate(ops, px, py, th, rho, kinds, lengths):
+    """End pose (x, y, theta) after segments of turn signs ``kinds`` (+1 L, -1 R, 0 S) and
+    ``lengths`` (m) from (px, py, th)."""
+    x, y = px, py
+    for s, ln in zip(kinds, lengths):
+        ks = ops.where(s == 0, 1.0, s)
+        th2 = th + s * ln / rho
+        sx = x + ln * ops.cos(th)
+        sy = y + ln * ops.sin(th)
+        axx = x + ks * rho * (ops.sin(th2) - ops.sin(th))
+        ayy = y - ks * rho * (ops.cos(th2) - ops.cos(th))
+        x = ops.where(s == 0, sx, axx)
+        y = ops.where(s == 0, sy, ayy)
+        th = th2
+    return x, y, th
+
+
+def verify(ops, x, y, th, r, sigma, tol):
+    """True where (x, y, th) is on the circle (within ``tol`` m) with the tangent heading of
+    ``sigma`` (within tol / r rad)."""
+    d = ops.sqrt(x * x + y * y)
+    ds = ops.where(d > 0.0, d, 1.0)
+    ex = ops.cos(th) + sigma * y / ds
+    ey = ops.sin(th) - sigma * x / ds
+    return (abs(d - r) <= tol) & (ex * ex + ey * ey <= (tol / r) ** 2)
+
+
+# --------------------------------------------------------------------------------------------
+# The canonical candidate list (same order for the scalar and the batch solver: on a tie the
+# earliest slot wins, so simpler words are preferred).
+
+#: Segment codes: 0 none, 1 L, 2 R, 3 S; ``CODE_SIGN`` maps them to turn signs.
+CODE_SIGN = (0.0, 1.0, -1.0, 0.0)
+CODE_KIND = ("", "L", "R", "S")
+
+
+def _code(s: float) -> int:
+    return 1 if s > 0 else 2
+
+
+def plan(sigmas: tuple[float, ...]) -> list[tuple]:
+    """Families to evaluate, in order: (name, params, n_candidates, codes, sigma)."""
+    out: list[tuple] = []
+    for sg in sigmas:
+        out.append(("empty", (), 1, (0, 0, 0), sg))
+    for sg in sigmas:
+        for s in (1.0, -1.0):
+            out.append(("arc", (s,), 1, (_code(s), 0, 0), sg))
+    for sg in sigmas:
+        for s1 in (1.0, -1.0):
+            out.append(("cc", (s1,), 2, (_code(s1), _code(-s1), 0), sg))
+    for sg in sigmas:
+        for s1 in (1.0, -1.0):
+            for asg in (1.0, -1.0):
+                for s3 in (1.0, -1.0):
+                    for bsg in (-1.0, 1.0):
+                        out.append(("csc", (s1, asg, s3, bsg), 1, (_code(s1), 3, _code(s3)), sg))
+    for sg in sigmas:
+        for s1 in (1.0, -1.0):
+            out.append(("ccc", (s1,), 4, (_code(s1), _code(-s1), _code(s1)), sg))
+    return out
+
+
+def family_needed(name: str, params: tuple, sigma: float, R1, r, rho, tol):
+    """Necessary condition (bool or bool array) for a family to have any candidate: used to skip
+    work, never to decide optimality."""
+    if name == "cc":
+        K = abs(r + params[0] * sigma * rho)
+        return (R1 <= K + 2.0 * rho + tol) & (R1 >= abs(K - 2.0 * rho) - tol)
+    if name == "ccc":
+        K = abs(r - params[0] * sigma * rho)
+        return abs(R1 - K) <= 4.0 * rho + tol
+    return None
+
+
+def evaluate(ops, name: str, params: tuple, sigma: float, ctx: dict) -> list[tuple]:
+    """Candidates of one family; ``ctx`` holds px, py, hx, hy, r, rho, tol and per turn sign s
+    the start circle ("c1", s) -> (c1x, c1y, R1); CSC line results are cached in it."""
+    hx, hy, r, rho, tol = ctx["hx"], ctx["hy"], ctx["r"], ctx["rho"], ctx["tol"]
+    if name == "empty":
+        return empty(ops, ctx["px"], ctx["py"], hx, hy, r, sigma, tol)
+    s1 = params[0]
+    c1x, c1y, R1 = ctx[("c1", s1)]
+    if name == "arc":
+        return single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
+    if name == "cc":
+        return cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
+    if name == "ccc":
+        return ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
+    _, asg, s3, bsg = params
+    key = ("line", s1, asg)
+    line = ctx.get(key)
+    if line is None:
+        line = csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol)
+        ctx[key] = line
+    ok, a, arc1 = line
+    if ops.scalar and not ok:
+        return [(INF, 0.0, 0.0, 0.0)]
+    return [csc_finish(ops, ok, a, arc1, r, rho, s3 * sigma, bsg, tol)]
+
+
+def context(ops, px, py, hx, hy, r, rho, tol) -> dict:
+    """The shared per-problem quantities (start circles of both turn signs)."""
+    ctx = {"px": px, "py": py, "hx": hx, "hy": hy, "r": r, "rho": rho, "tol": tol}
+    for s in (1.0, -1.0):
+        c1x, c1y = turn_center(px, py, hx, hy, rho, s)
+        ctx[("c1", s)] = (c1x, c1y, ops.sqrt(c1x * c1x + c1y * c1y))
+    return ctx
+
+
+def tolerances(ops, x0, y0, cx, cy, px, py, r, rho):
+    """(scale, tol, vtol): problem scale (m), construction and verification tolerances (m),
+    including the rounding of the translation to the circle's frame."""
+    d = ops.sqrt(px * px + py * py)
+    scale = ops.where(d > r, d, r)
+    scale = ops.where(scale > rho, scale, rho)
+    mag = abs(x0) + abs(y0) + abs(cx) + abs(cy)
+    rnd = 8.0 * 2.220446049250313e-16 * mag
+    return scale, TOL_REL * scale + rnd, VERIFY_REL * scale + 10.0 * rnd

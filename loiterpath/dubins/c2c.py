@@ -1,0 +1,302 @@
+"""Configuration-to-configuration Dubins paths: the classic six words LSL RSR LSR RSL RLR LRL.
+
+Frame: local, x east, y north, metres; heading theta in radians from +x, counter-clockwise.
+
+Every word is computed from its two turn circles: with ``C_s`` the centre of the start's left or
+right turn circle and ``C_g`` that of the goal, everything depends only on the centre difference
+``v = (C_g - C_s) / rho`` (normalised by the turn radius ``rho``), the start heading and the goal
+heading. Working in the world frame (no rotation into a start-goal frame) lets the discretisation
+baseline (:mod:`loiterpath.dubins.dbm`) feed the same kernel with centre differences it builds
+cheaply from a table of arrival angles.
+
+Numerical traps handled here:
+
+* a turn angle that should be 0 but comes out as ``2*pi - 1e-15`` (a spurious full loop): angles
+  are reduced modulo ``2*pi`` with a small shift so that values within ``_SNAP`` below ``2*pi``
+  become (almost) 0;
+* square-root / arcsine arguments just outside their domain (tangent turn circles): clipped
+  within a tolerance, declared infeasible beyond it;
+* coincident turn circles (``|v| = 0``, e.g. the goal on the start's turn circle): the direction
+  of the straight is undefined, the word degenerates to a single arc;
+* ties between words: the first word in :data:`WORDS` order within a relative ``1e-12`` of the
+  minimum wins, so the choice is deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from . import _inputs
+from .path import DubinsPath, Segment
+
+__all__ = ["WORDS", "shortest_path", "c2c_lengths"]
+
+#: The six candidate words, in the order used for word indices and for breaking ties.
+WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
+
+TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / TWO_PI
+# A turn angle within _SNAP (rad) below 2*pi is a rounding artefact of 0 (a full loop is never
+# shorter than no loop, and flying it returns to the same pose).
+_SNAP = 1e-9
+# Normalised centre distance below which two turn circles are taken as coincident.
+_ZERO = 1e-10
+# Relative slack on the feasibility of LSR/RSL (|v| >= 2) and RLR/LRL (|v| <= 4).
+_DOMAIN = 1e-12
+# Relative slack when choosing among (nearly) equally short words.
+_TIE = 1e-12
+# Normalised segment lengths below this are rounding noise and are dropped from built paths.
+_TINY = 1e-11
+
+
+# --------------------------------------------------------------------------------------------
+# scalar kernel (math module: ~10x faster than numpy on single problems)
+# --------------------------------------------------------------------------------------------
+
+
+def _mod_s(x: float) -> float:
+    """x modulo 2*pi in [-_SNAP, 2*pi - _SNAP): values just below 2*pi map to ~0."""
+    return x - TWO_PI * math.floor((x + _SNAP) * _INV_TWO_PI)
+
+
+def _words_scalar(vll, vrr, vlr, vrl, th0: float, th1: float) -> list:
+    """(t, p, q) in units of rho for the six words (None where infeasible).
+
+    ``vll`` = C_g(L) - C_s(L), ``vrr`` = C_g(R) - C_s(R), ``vlr`` = C_g(R) - C_s(L),
+    ``vrl`` = C_g(L) - C_s(R), each an (x, y) pair in units of rho.
+    """
+    out: list = [None] * 6
+    # LSL
+    vx, vy = vll
+    d = math.hypot(vx, vy)
+    if d < _ZERO:
+        out[0] = (_mod_s(th1 - th0), 0.0, 0.0)
+    else:
+        psi = math.atan2(vy, vx)
+        out[0] = (_mod_s(psi - th0), d, _mod_s(th1 - psi))
+    # RSR
+    vx, vy = vrr
+    d = math.hypot(vx, vy)
+    if d < _ZERO:
+        out[1] = (_mod_s(th0 - th1), 0.0, 0.0)
+    else:
+        psi = math.atan2(vy, vx)
+        out[1] = (_mod_s(th0 - psi), d, _mod_s(psi - th1))
+    # LSR
+    vx, vy = vlr
+    d2 = vx * vx + vy * vy
+    if d2 >= 4.0 * (1.0 - _DOMAIN):
+        p = math.sqrt(max(d2 - 4.0, 0.0))
+        psi = math.atan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
+        out[2] = (_mod_s(psi - th0), p, _mod_s(psi - th1))
+    # RSL
+    vx, vy = vrl
+    d2 = vx * vx + vy * vy
+    if d2 >= 4.0 * (1.0 - _DOMAIN):
+        p = math.sqrt(max(d2 - 4.0, 0.0))
+        psi = math.atan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
+        out[3] = (_mod_s(th0 - psi), p, _mod_s(th1 - psi))
+    # RLR
+    vx, vy = vrr
+    d = math.hypot(vx, vy)
+    if d <= 4.0 * (1.0 + _DOMAIN):
+        p = TWO_PI - 2.0 * math.asin(min(0.25 * d, 1.0))
+        t = _mod_s(th0 - math.atan2(vy, vx) + 0.5 * p)
+        out[4] = (t, _mod_s(p), _mod_s(th0 - th1 - t + p))
+    # LRL
+    vx, vy = vll
+    d = math.hypot(vx, vy)
+    if d <= 4.0 * (1.0 + _DOMAIN):
+        p = TWO_PI - 2.0 * math.asin(min(0.25 * d, 1.0))
+        t = _mod_s(math.atan2(vy, vx) - th0 + 0.5 * p)
+        out[5] = (t, _mod_s(p), _mod_s(th1 - th0 - t + p))
+    return out
+
+
+def _pick(totals: Sequence[float]) -> int:
+    """Index of the first word within the tie tolerance of the minimum (inf = infeasible)."""
+    best = min(totals)
+    lim = best + _TIE * (best + 1.0)
+    for k, v in enumerate(totals):
+        if v <= lim:
+            return k
+    return 0  # pragma: no cover - LSL and RSR are always feasible
+
+
+def _centre_differences(start, goal, rho: float):
+    """The four normalised centre differences (LL, RR, LR, RL) and the two headings."""
+    x0, y0, th0 = start
+    x1, y1, th1 = goal
+    ex = (x1 - x0) / rho
+    ey = (y1 - y0) / rho
+    c0, s0 = math.cos(th0), math.sin(th0)
+    c1, s1 = math.cos(th1), math.sin(th1)
+    # left centre = p + rho*(-sin, cos); right centre = p + rho*(sin, -cos)
+    vll = (ex - s1 + s0, ey + c1 - c0)
+    vrr = (ex + s1 - s0, ey - c1 + c0)
+    vlr = (ex + s1 + s0, ey - c1 - c0)
+    vrl = (ex - s1 - s0, ey + c1 + c0)
+    return vll, vrr, vlr, vrl, th0, th1
+
+
+def shortest_path(start, goal, turn_radius) -> DubinsPath:
+    """Shortest Dubins path from pose ``start`` to pose ``goal``.
+
+    ``start`` and ``goal`` are (x, y, theta): metres, and radians from +x counter-clockwise;
+    ``turn_radius`` is the minimum turn radius in metres. Returns a :class:`DubinsPath` (direction
+    None) whose segments, flown from ``start``, end at ``goal``. Raises ValueError naming the
+    argument on bad input.
+    """
+    start = _inputs.pose("start", start)
+    goal = _inputs.pose("goal", goal)
+    rho = _inputs.positive("turn_radius", turn_radius)
+    words = _words_scalar(*_centre_differences(start, goal, rho))
+    totals = [math.inf if w is None else w[0] + w[1] + w[2] for w in words]
+    k = _pick(totals)
+    word = WORDS[k]
+    segs = tuple(
+        Segment(kind, rho * v if v > _TINY else 0.0) for kind, v in zip(word, words[k])
+    )
+    return DubinsPath(start=start, segments=segs, turn_radius=rho, direction=None)
+
+
+# --------------------------------------------------------------------------------------------
+# vectorised kernel
+# --------------------------------------------------------------------------------------------
+
+
+def _mod_v(x: np.ndarray) -> np.ndarray:
+    """Element-wise x modulo 2*pi in [-_SNAP, 2*pi - _SNAP) (in place on ``x``)."""
+    k = np.floor((x + _SNAP) * _INV_TWO_PI)
+    k *= TWO_PI
+    x -= k
+    return x
+
+
+def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool):
+    """Totals (6, ...) in units of rho, inf where infeasible; with ``segments`` also (6, 3, ...).
+
+    The centre differences are (x, y) pairs of broadcastable arrays; th0/th1 broadcast with them.
+    """
+    shape = np.broadcast_shapes(vll[0].shape, np.shape(th0), np.shape(th1))
+    totals = np.empty((6,) + shape)
+    segs = np.empty((6, 3) + shape) if segments else None
+
+    def store(k, t, p, q):
+        if segs is not None:
+            segs[k, 0] = t
+            segs[k, 1] = p
+            segs[k, 2] = q
+        tot = totals[k]
+        np.add(t, p, out=tot)
+        tot += q
+        return tot
+
+    # ---- same-side words LSL (k=0, via vll) and RSR (k=1, via vrr)
+    for k, (vx, vy), sgn in ((0, vll, 1.0), (1, vrr, -1.0)):
+        d = np.hypot(vx, vy)
+        psi = np.arctan2(vy, vx)
+        if sgn > 0:
+            t = _mod_v(psi - th0)
+            q = _mod_v(th1 - psi)
+        else:
+            t = _mod_v(th0 - psi)
+            q = _mod_v(psi - th1)
+        zero = d < _ZERO
+        if zero.any():  # coincident circles: a single arc
+            t = np.where(zero, _mod_v(np.broadcast_to(sgn * (th1 - th0), shape).copy()), t)
+            q = np.where(zero, 0.0, q)
+            d = np.where(zero, 0.0, d)
+        store(k, t, d, q)
+
+    # ---- mixed words LSR (k=2, via vlr) and RSL (k=3, via vrl)
+    for k, (vx, vy), sgn in ((2, vlr, 1.0), (3, vrl, -1.0)):
+        d2 = vx * vx + vy * vy
+        bad = d2 < 4.0 * (1.0 - _DOMAIN)
+        p = d2 - 4.0
+        np.maximum(p, 0.0, out=p)
+        np.sqrt(p, out=p)
+        two = 2.0 * sgn
+        psi = np.arctan2(vy * p + two * vx, vx * p - two * vy)
+        if sgn > 0:
+            t = _mod_v(psi - th0)
+            q = _mod_v(psi - th1)
+        else:
+            t = _mod_v(th0 - psi)
+            q = _mod_v(th1 - psi)
+        tot = store(k, t, p, q)
+        tot[bad] = np.inf
+
+    # ---- CCC words RLR (k=4, via vrr) and LRL (k=5, via vll)
+    for k, (vx, vy), sgn in ((4, vrr, -1.0), (5, vll, 1.0)):
+        d = np.hypot(vx, vy)
+        bad = d > 4.0 * (1.0 + _DOMAIN)
+        h = 0.25 * d
+        np.minimum(h, 1.0, out=h)
+        p = np.arcsin(h, out=h)
+        p *= -2.0
+        p += TWO_PI
+        g = np.arctan2(vy, vx)
+        if sgn < 0:  # RLR
+            t = _mod_v(th0 - g + 0.5 * p)
+            q = _mod_v(th0 - th1 - t + p)
+        else:  # LRL
+            t = _mod_v(g - th0 + 0.5 * p)
+            q = _mod_v(th1 - th0 - t + p)
+        p = _mod_v(p)
+        tot = store(k, t, p, q)
+        tot[bad] = np.inf
+
+    return totals, segs
+
+
+def _choose(totals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum over axis 0 and the index of the first word within the tie tolerance."""
+    best = totals.min(axis=0)
+    idx = np.argmax(totals <= best + _TIE * (best + 1.0), axis=0)
+    return best, idx
+
+
+def c2c_lengths(start, goal, turn_radius) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shortest config-to-config Dubins paths for N problems at once.
+
+    ``start`` and ``goal``: (N, 3) arrays of x, y (metres), theta (radians), either may be a
+    single (3,) pose broadcast to all rows; ``turn_radius``: (N,) metres or a scalar.
+    Returns ``(lengths (N,), word_index (N,), segment_lengths (N, 3))`` in metres, word indices
+    into :data:`WORDS`; segment lengths are >= 0 and follow the word's letters.
+    """
+    s_arr = np.asarray(start, dtype=float) if not isinstance(start, np.ndarray) else start
+    g_arr = np.asarray(goal, dtype=float) if not isinstance(goal, np.ndarray) else goal
+    n = None
+    if np.ndim(s_arr) == 2:
+        n = np.shape(s_arr)[0]
+    elif np.ndim(g_arr) == 2:
+        n = np.shape(g_arr)[0]
+    elif np.ndim(turn_radius) == 1:
+        n = np.shape(turn_radius)[0]
+    else:
+        n = 1
+    s = _inputs.batch("start", start, 3, n)
+    g = _inputs.batch("goal", goal, 3, n)
+    rho = _inputs.batch("turn_radius", turn_radius, None, n)
+    if np.any(rho <= 0.0):
+        raise ValueError("turn_radius must be > 0")
+    th0, th1 = s[:, 2], g[:, 2]
+    ex = (g[:, 0] - s[:, 0]) / rho
+    ey = (g[:, 1] - s[:, 1]) / rho
+    c0, s0 = np.cos(th0), np.sin(th0)
+    c1, s1 = np.cos(th1), np.sin(th1)
+    vll = (ex - s1 + s0, ey + c1 - c0)
+    vrr = (ex + s1 - s0, ey - c1 + c0)
+    vlr = (ex + s1 + s0, ey - c1 - c0)
+    vrl = (ex - s1 - s0, ey + c1 + c0)
+    totals, segs = _words_vector(vll, vrr, vlr, vrl, th0, th1, segments=True)
+    best, idx = _choose(totals)
+    cols = np.arange(n)
+    seg = segs[idx, :, cols]  # (N, 3)
+    seg = np.where(seg > _TINY, seg, 0.0) * rho[:, None]
+    lengths = seg.sum(axis=1)
+    return lengths, idx, seg

@@ -1,0 +1,121 @@
+"""QGC WPL 110 ``.waypoints`` files, written and read through :class:`pymavlink.mavwp.MAVWPLoader`.
+
+Layout: first line ``QGC WPL 110``, then one item a line, 12 tab-separated fields
+``seq current frame command p1 p2 p3 p4 lat lon alt autocontinue``. Line 0 is home.
+
+- ArduPilot: line 0 is the Mission's own item 0 (the home placeholder), so every item is written
+  as it is.
+- PX4 (no home item in the mission): QGC WPL always has a home line, and QGroundControl treats the
+  first line as the planned home, so a PX4 mission is written with an extra line 0 holding the home
+  position (``home`` = lat, lon, alt AMSL, frame 0 ``MAV_FRAME_GLOBAL``; ``(0, 0, 0)`` when
+  unknown). Reading a file as PX4 drops line 0.
+
+Precision: ``MAVWPLoader.save`` formats every real number with ``%f``, i.e. 6 decimals. A read-back
+value differs from the written one by at most :data:`TOLERANCE` (5e-7) plus float rounding: about
+5.6 cm in latitude (lat_e7 may move by up to 5), 5e-7 m in altitude and 5e-7 in each param. NaN
+and infinities survive (``nan``/``inf``). ``seq`` is the line order (MAVWPLoader renumbers).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+from pymavlink import mavutil, mavwp
+
+from ..atomic import write_text_atomic
+from ..errors import InputError
+from ..mission.items import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, Mission, MissionItem
+
+#: Largest |written - read| for any real field (lat/lon in degrees, alt in metres, params): %f.
+TOLERANCE = 5e-7
+
+HEADER = "QGC WPL 110"
+
+
+def within_tolerance(a: float, b: float) -> bool:
+    """True when ``b`` is ``a`` as a ``%f`` round trip can return it (NaN equals NaN)."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    if math.isinf(a) or math.isinf(b):
+        return a == b
+    return abs(a - b) <= TOLERANCE * (1 + 1e-9) + 4e-16 * max(abs(a), abs(b))
+
+
+def _message(item: MissionItem, seq: int):
+    """The MISSION_ITEM message MAVWPLoader stores for ``item`` (x = lat deg, y = lon deg)."""
+    cls = mavutil.mavlink.MAVLink_mission_item_message
+    fields = dict(
+        target_system=0, target_component=0, seq=seq, frame=int(item.frame), command=int(item.command),
+        current=int(bool(item.current)), autocontinue=int(bool(item.autocontinue)),
+        param1=float(item.param1), param2=float(item.param2), param3=float(item.param3),
+        param4=float(item.param4), x=float(item.lat_deg), y=float(item.lon_deg), z=float(item.alt_m),
+    )
+    if "mission_type" in getattr(cls, "fieldnames", ()):
+        fields["mission_type"] = 0
+    return cls(**fields)
+
+
+def _home_item(home: Optional[tuple[float, float, float]]) -> MissionItem:
+    lat, lon, alt = home if home is not None else (0.0, 0.0, 0.0)
+    return MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL,
+                       lat_deg=float(lat), lon_deg=float(lon), alt_m=float(alt), current=True)
+
+
+def dumps(mission: Mission, home: Optional[tuple[float, float, float]] = None) -> str:
+    """The file text for ``mission`` as ``MAVWPLoader.save`` writes it.
+
+    ``home`` (lat, lon, alt AMSL) is used only for a PX4 mission, as the extra line 0.
+    """
+    items = list(mission.items)
+    if not mission.has_home:
+        items.insert(0, _home_item(home))
+    loader = mavwp.MAVWPLoader()
+    for seq, item in enumerate(items):
+        loader.add(_message(item, seq))
+    # MAVWPLoader only saves to a named file: let it write into a private scratch folder, then
+    # publish the text atomically.
+    with tempfile.TemporaryDirectory(prefix="loiterpath-wpl-") as scratch:
+        tmp = os.path.join(scratch, "mission.waypoints")
+        loader.save(tmp)
+        with open(tmp, encoding="utf-8") as fh:
+            return fh.read()
+
+
+def write_waypoints(mission: Mission, path: str | os.PathLike,
+                    home: Optional[tuple[float, float, float]] = None) -> Path:
+    """Write ``mission`` as a QGC WPL 110 file at ``path``, atomically. Returns the path."""
+    return write_text_atomic(path, dumps(mission, home))
+
+
+def read_waypoints(path: str | os.PathLike, autopilot: str = "ardupilot") -> Mission:
+    """Read a QGC WPL file (110 or 100) through MAVWPLoader into a :class:`Mission`.
+
+    ``autopilot="px4"`` drops line 0 (home). Raises :class:`InputError` naming the file when it
+    cannot be read or is not a waypoint file.
+    """
+    if autopilot not in ("ardupilot", "px4"):
+        raise InputError(f"autopilot must be 'ardupilot' or 'px4', got {autopilot!r}")
+    loader = mavwp.MAVWPLoader()
+    try:
+        loader.load(str(path))
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except (mavwp.MAVWPError, ValueError, IndexError, TypeError) as exc:
+        detail = getattr(exc, "message", None) or str(exc)
+        raise InputError(f"{path}: not a valid QGC WPL waypoint file ({detail})") from exc
+    items = []
+    for i in range(loader.count()):
+        w = loader.wp(i)
+        items.append(MissionItem(
+            command=int(w.command), frame=int(w.frame),
+            param1=float(w.param1), param2=float(w.param2), param3=float(w.param3), param4=float(w.param4),
+            lat_deg=float(w.x), lon_deg=float(w.y), alt_m=float(w.z),
+            autocontinue=bool(w.autocontinue), current=bool(w.current),
+        ))
+    if autopilot == "px4" and items:
+        items = items[1:]
+    return Mission(items=tuple(items), autopilot=autopilot)

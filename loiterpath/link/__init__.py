@@ -1,0 +1,19 @@
+"""MAVLink link to a vehicle: connection, mission protocol, vehicle control, telemetry.
+
+One module per capability (as MAVSDK-Python does): :mod:`.connection` (``connect`` -> ``Link``),
+:mod:`.mission` (verified ``upload``, ``download``, ``clear``, ``set_current``, ``start_mission``),
+:mod:`.vehicle` (arm, modes, message rates, parameters), :mod:`.telemetry` (samples, .tlog recorder).
+Errors are in :mod:`.errors`; all are :class:`~loiterpath.errors.OperationError`.
+"""
+
+from .connection import Link, VehicleInfo, connect, signing_key_bytes
+from .errors import (ArmingRefused, CommandRejected, ConnectionFailed, LinkError, LinkLost,
+                     MissionMismatch, ModeChangeFailed, NoHeartbeat, Rejected, SigningRejected, Timeout)
+from .mission import UploadResult, clear, compare_missions, download, set_current, start_mission, upload
+
+__all__ = [
+    "Link", "VehicleInfo", "connect", "signing_key_bytes",
+    "LinkError", "ConnectionFailed", "NoHeartbeat", "SigningRejected", "Timeout", "LinkLost", "Rejected",
+    "CommandRejected", "ArmingRefused", "ModeChangeFailed", "MissionMismatch",
+    "UploadResult", "upload", "download", "clear", "set_current", "start_mission", "compare_missions",
+]

@@ -1,0 +1,287 @@
+"""DubinsPath + target circle -> mission items, for the ``arcs`` and ``waypoints`` encodings.
+
+Local frame (the sensor's azimuthal-equidistant frame): x east, y north, metres. Altitudes of
+mission items are metres above home (``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``, 6). Loiter radii are
+signed as MAVLink has them: positive = clockwise seen from above, negative = counter-clockwise.
+No item carries NaN: unused params are 0 (ArduPilot rejects NaN in NAV_LOITER_TURNS).
+
+Encodings (``docs/encodings.md`` has the reasoning):
+
+``arcs`` (ArduPilot only; the ArduPilot default)
+    Each turn of the path is a ``NAV_LOITER_TURNS`` with 0 turns around the arc's centre, radius
+    commanded so that the *flown* radius is the planned turn radius (by the loiter model),
+    direction from the turn (R = clockwise = positive), param4 = 1 so the leg after it is tracked
+    from where the aircraft leaves the circle. A straight is a ``NAV_WAYPOINT`` at its end. How
+    ArduPlane (master, 2025: ArduPlane/commands_logic.cpp ``verify_loiter_turns``, mode_loiter.cpp
+    ``isHeadingLinedUp``) leaves a 0-turn LOITER_TURNS: once on the circle and past a first sliver
+    of angle, it projects the aircraft onto the circle it steers to (the commanded radius times
+    EAS2TAS^2, the loiter model's ``nav_radius``) and exits when the tangent there is within 10 deg
+    of the bearing from that point to the *next nav item* (for a next item inside that circle: the
+    tangent at the item's bearing, advanced by a small chord angle). So:
+
+    * arc followed by a straight: the next item is the straight's end, and the exit comes where
+      the tangent points at it, a few degrees before the arc's end (the nav circle is smaller than
+      the flown one) plus up to the 10 deg tolerance; the straight to the same point then cuts
+      the corner by 1-3 m;
+    * arc followed by another arc (CCC and CC junctions) or ending the path: pointing at the next
+      loiter's centre would exit 60 deg early, so an *exit marker* ``NAV_WAYPOINT`` follows the
+      loiter: on (just inside) the nav circle, ``EXIT_LEAD_DEG`` (10 deg, the tolerance) plus the
+      chord angle beyond the arc's end, so the exit test fires as the aircraft reaches the arc's
+      end. Its acceptance radius (param2) is set to cover the distance from the arc's end, so it
+      completes at once and the next loiter (or the target) starts at the junction.
+
+``waypoints`` (any autopilot; the PX4 default)
+    The path sampled into ``NAV_WAYPOINT`` (see :mod:`loiterpath.mission.sampling`), param2 0
+    (the autopilot's own acceptance), the last at the arrival point.
+
+Then, for both: the target loiter at the sensor (ArduPilot ``NAV_LOITER_TURNS``: param1 turns,
+param3 signed commanded radius; PX4 ``NAV_LOITER_TIME``: param1 seconds), then
+``NAV_LOITER_UNLIM`` at the same centre and signed radius, or ``NAV_RETURN_TO_LAUNCH`` when
+``after == "rtl"``. ArduPilot missions start with a home placeholder at seq 0; PX4 missions have
+none, and PX4 rejects ``NAV_LOITER_TURNS``, so it gets ``NAV_LOITER_TIME`` and cannot have arcs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..dubins.path import DubinsPath
+from ..errors import InputError
+from ..geo import LocalFrame
+from .items import (
+    AUTOPILOTS, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    Mission, MissionItem,
+)
+from .loiter_model import LoiterModel
+from .quantize import quantize_acceptance_radius, quantize_loiter_turns
+from .sampling import Sampling
+
+ENCODINGS = ("arcs", "waypoints")
+#: The encoding that flies closest to the plan, per autopilot (docs/encodings.md).
+DEFAULT_ENCODING = {"ardupilot": "arcs", "px4": "waypoints"}
+AFTER = ("loiter", "rtl")
+#: ArduPlane's loiter-exit heading tolerance on the first circle (deg).
+EXIT_LEAD_DEG = 10.0
+#: The exit marker sits this fraction inside the nav circle, so it stays inside ArduPlane's own
+#: nav circle even when its EAS2TAS differs from ISA by a few per cent (inside branch of the test).
+EXIT_MARKER_INSET = 0.03
+#: Arcs sweeping less than this (deg) are not worth a loiter item.
+MIN_ARC_SWEEP_DEG = 0.5
+
+# roles recorded per item (Plan.extra["item_roles"])
+ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
+ROLE_TARGET, ROLE_HOLD, ROLE_RTL = "target-loiter", "hold-loiter", "rtl"
+
+
+def default_encoding(autopilot: str) -> str:
+    """The encoding used when none is asked for: ``arcs`` on ArduPilot, ``waypoints`` on PX4."""
+    if autopilot not in AUTOPILOTS:
+        raise InputError(f"autopilot must be one of {', '.join(AUTOPILOTS)}, got {autopilot!r}")
+    return DEFAULT_ENCODING[autopilot]
+
+
+def check_encoding(encoding: Optional[str], autopilot: str) -> str:
+    """Validate ``encoding`` for ``autopilot`` (None -> the default); InputError naming it."""
+    if encoding is None:
+        return default_encoding(autopilot)
+    if encoding not in ENCODINGS:
+        raise InputError(f"encoding must be one of {', '.join(ENCODINGS)}, got {encoding!r}")
+    if encoding == "arcs" and autopilot == "px4":
+        raise InputError("encoding: 'arcs' needs ArduPilot's 0-turn NAV_LOITER_TURNS, which PX4 rejects; "
+                         "use 'waypoints' for PX4")
+    return encoding
+
+
+@dataclass(frozen=True)
+class Target:
+    """The loiter at the sensor: local centre (m), commanded |radius| (m), direction, turns, time."""
+
+    center_xy: tuple[float, float]
+    commanded_radius_m: float
+    direction: str
+    turns: float
+    alt_m: float
+    after: str = "loiter"
+    loiter_time_s: float = 0.0  # PX4 NAV_LOITER_TIME seconds
+
+    @property
+    def signed_radius_m(self) -> float:
+        return self.commanded_radius_m if self.direction == "cw" else -self.commanded_radius_m
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """An encoded mission plus the pieces the Plan records.
+
+    ``waypoints_local`` (n, 3): x, y (m, local) and altitude (m above home) of the path points the
+    mission steers through (sampled waypoints, or the path's junctions for ``arcs``), the last the
+    arrival point. ``roles`` names each item's part (home, arc, arc-exit, straight-end, ...).
+    """
+
+    mission: Mission
+    waypoints_local: np.ndarray
+    roles: tuple[str, ...]
+    arc_commanded_radius_m: Optional[float] = None
+    notes: tuple[str, ...] = ()
+    extra: dict = field(default_factory=dict)
+
+
+class _Rows:
+    """Collects items with local positions; converts them to lat/lon in one vectorised call."""
+
+    def __init__(self) -> None:
+        self.cmd: list[tuple] = []
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.roles: list[str] = []
+
+    def add(self, role: str, command: int, x: float, y: float, alt: float,
+            p1: float = 0.0, p2: float = 0.0, p3: float = 0.0, p4: float = 0.0) -> None:
+        self.cmd.append((command, float(p1), float(p2), float(p3), float(p4), float(alt)))
+        self.x.append(float(x))
+        self.y.append(float(y))
+        self.roles.append(role)
+
+    def items(self, frame: LocalFrame) -> list[MissionItem]:
+        if not self.cmd:
+            return []
+        lat, lon = frame.to_geodetic(np.asarray(self.x), np.asarray(self.y))
+        lat = np.atleast_1d(lat)
+        lon = np.atleast_1d(lon)
+        out = []
+        for (command, p1, p2, p3, p4, alt), la, lo, role in zip(self.cmd, lat, lon, self.roles):
+            if role == ROLE_RTL:
+                la = lo = 0.0
+                alt = 0.0
+            out.append(MissionItem(command=command, frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, param1=p1,
+                                   param2=p2, param3=p3, param4=p4, lat_deg=float(la), lon_deg=float(lo),
+                                   alt_m=float(alt)))
+        return out
+
+
+def _arc_sign(kind: str) -> float:
+    return 1.0 if kind == "R" else -1.0  # R turns clockwise: positive radius
+
+
+def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_nav_radius_m: float,
+              autopilot: str = "ardupilot") -> tuple[_Rows, np.ndarray]:
+    """Items of the ``arcs`` encoding for ``path`` (no home, no target) and the junction points.
+
+    ``alt_at(s)`` gives the altitude (m above home) at arc length ``s``; the commanded radius is
+    put in each loiter, the nav radius places the exit markers. Returns the rows and an (n, 3)
+    array of junction x, y, altitude after the start.
+    """
+    rows = _Rows()
+    rho = path.turn_radius
+    segs = path.segments
+    poses = path.junctions
+    centres = path.arc_centers()
+    bounds = np.concatenate([[0.0], np.cumsum([s.length for s in segs])])
+    min_sweep = math.radians(MIN_ARC_SWEEP_DEG)
+    lead = math.radians(EXIT_LEAD_DEG)
+    m = arc_nav_radius_m * (1.0 - EXIT_MARKER_INSET)
+    chord_angle = 2.0 * math.asin(EXIT_MARKER_INSET / 2.0)
+    for i, seg in enumerate(segs):
+        s_end = float(bounds[i + 1])
+        x1, y1, _ = poses[i + 1]
+        alt = float(alt_at(s_end))
+        last = i == len(segs) - 1
+        if seg.kind == "S" or seg.length / rho < min_sweep:
+            # a straight (or a negligible arc): a waypoint at its end unless a straight follows
+            if seg.kind == "S" or last or segs[i + 1].kind != "S":
+                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1, y1, alt)
+            continue
+        cx, cy = centres[i]
+        sign = _arc_sign(seg.kind)
+        rows.add(ROLE_ARC, MAV_CMD_NAV_LOITER_TURNS, cx, cy, alt, p1=0.0,
+                 p3=sign * arc_commanded_radius_m, p4=1.0)
+        if not last and segs[i + 1].kind == "S":
+            continue  # the straight's end waypoint is the exit target
+        # exit marker: just inside the nav circle, ahead of the arc end by the exit tolerance
+        phi_end = math.atan2(y1 - cy, x1 - cx)
+        phi_m = phi_end - sign * (lead + chord_angle)  # R (cw) moves to smaller math angles
+        mx, my = cx + m * math.cos(phi_m), cy + m * math.sin(phi_m)
+        gap = math.hypot(mx - x1, my - y1)
+        accept = quantize_acceptance_radius(min(255.0, math.ceil(1.5 * gap + 5.0)), autopilot)
+        rows.add(ROLE_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
+    s_j = bounds[1:] if len(segs) else np.array([0.0])
+    xy_j = np.asarray(poses[1:] if len(segs) else poses[:1])[:, :2]
+    pts = np.column_stack([xy_j, np.asarray([alt_at(s) for s in s_j], dtype=float)])
+    return rows, pts
+
+
+def waypoints_rows(sampling: Sampling) -> tuple[_Rows, np.ndarray]:
+    """Items of the ``waypoints`` encoding: one NAV_WAYPOINT per sampled point (param2 0 = auto)."""
+    rows = _Rows()
+    for (x, y), alt in zip(sampling.xy_m, sampling.alt_m):
+        rows.add(ROLE_WAYPOINT, MAV_CMD_NAV_WAYPOINT, x, y, alt)
+    pts = np.column_stack([sampling.xy_m, sampling.alt_m])
+    return rows, pts
+
+
+def target_rows(rows: _Rows, target: Target, autopilot: str) -> None:
+    """Append the loiter at the sensor and what follows it (LOITER_UNLIM or RTL)."""
+    cx, cy = target.center_xy
+    r = target.signed_radius_m
+    if autopilot == "ardupilot":
+        turns = quantize_loiter_turns(target.turns, autopilot)
+        rows.add(ROLE_TARGET, MAV_CMD_NAV_LOITER_TURNS, cx, cy, target.alt_m, p1=turns, p3=r, p4=0.0)
+    else:
+        rows.add(ROLE_TARGET, MAV_CMD_NAV_LOITER_TIME, cx, cy, target.alt_m,
+                 p1=float(target.loiter_time_s), p3=r, p4=0.0)
+    if target.after == "rtl":
+        rows.add(ROLE_RTL, MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0)
+    else:
+        rows.add(ROLE_HOLD, MAV_CMD_NAV_LOITER_UNLIM, cx, cy, target.alt_m, p3=r)
+
+
+def home_item(home: Sequence[float]) -> MissionItem:
+    """ArduPilot's seq-0 placeholder: a NAV_WAYPOINT at home (lat, lon deg; alt m AMSL, frame 0)."""
+    lat, lon, alt = (float(v) for v in home)
+    return MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL, lat_deg=lat, lon_deg=lon,
+                       alt_m=alt, current=True)
+
+
+def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str, autopilot: str,
+           alt_at, home: Sequence[float], sampling: Optional[Sampling] = None,
+           arc_commanded_radius_m: Optional[float] = None, arc_nav_radius_m: Optional[float] = None) -> Encoded:
+    """Build the whole mission for ``path`` and ``target`` in ``encoding`` for ``autopilot``.
+
+    ``alt_at(s)``: altitude (m above home) at arc length ``s`` (m); ``home``: (lat, lon, alt AMSL)
+    for ArduPilot's placeholder. ``sampling`` is required for ``waypoints``; the arc radii for
+    ``arcs`` (commanded |radius| put in the items and the nav radius ArduPlane steers to, m).
+    """
+    encoding = check_encoding(encoding, autopilot)
+    if encoding == "arcs":
+        if arc_commanded_radius_m is None or arc_nav_radius_m is None:
+            raise InputError("the arcs encoding needs the arcs' commanded and nav radii")
+        rows, pts = arcs_rows(path, alt_at, arc_commanded_radius_m=arc_commanded_radius_m,
+                              arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot)
+    else:
+        if sampling is None:
+            raise InputError("the waypoints encoding needs a sampling of the path")
+        rows, pts = waypoints_rows(sampling)
+    target_rows(rows, target, autopilot)
+    items = rows.items(frame)
+    roles = list(rows.roles)
+    if autopilot == "ardupilot":
+        items.insert(0, home_item(home))
+        roles.insert(0, ROLE_HOME)
+    mission = Mission(items=tuple(items), autopilot=autopilot)
+    for it in mission.items:
+        if it.has_nan():  # pragma: no cover - guarded by construction
+            raise InputError("internal error: a mission item holds NaN")
+    pts.setflags(write=False)
+    return Encoded(mission=mission, waypoints_local=pts, roles=tuple(roles),
+                   arc_commanded_radius_m=arc_commanded_radius_m if encoding == "arcs" else None)
+
+
+__all__ = [
+    "ENCODINGS", "DEFAULT_ENCODING", "AFTER", "EXIT_LEAD_DEG", "Target", "Encoded", "default_encoding",
+    "check_encoding", "encode", "arcs_rows", "waypoints_rows", "target_rows", "home_item", "LoiterModel",
+]

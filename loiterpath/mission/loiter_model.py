@@ -1,0 +1,178 @@
+"""How big a circle ArduPlane really flies for a commanded loiter radius.
+
+ArduPlane's L1 controller scales a commanded radius ``r`` by EAS2TAS^2 at altitude (unless
+NAVL1_LIM_BANK is set) and then settles a little outside that circle. Measured in SITL
+(``/work/shared/reference/ardupilot-flight.md``, NAVL1_PERIOD 15, home 584 m AMSL, 100 m up):
+
+=================  =============  ======================  ==========================
+commanded (m)      flown (m)      ISA EAS2TAS^2 * r (m)   this module's default (m)
+=================  =============  ======================  ==========================
+80                 96.5           85.5                    96.4
+100                116            106.8                   116.2
+120                136            128.2                   136.1
+150                about 166      160.3                   165.8
+80, sea level      91.5           80.0                    91.4
+80, period 10      90.4           85.5                    90.3
+=================  =============  ======================  ==========================
+
+The outward offset shrinks as the radius grows (11 m at 85 m, 6 m at 160 m: close to
+``offset * R = const``) and with a shorter period (the ratio at period 10 vs 15 is 0.44 =
+(10/15)^2: the offset is a steady lateral-acceleration shortfall divided by the L1 gain
+``Kx = (2 pi / period)^2``). A linear model ``flown = s * gain * r + offset_m`` (``s`` =
+EAS2TAS^2) fits all six points within 0.25 m with gain 0.927 and offset 17.2 m at period 15.
+Since both the slope deficit and the intercept come from the same ``1/Kx`` term, both scale
+with period^2: :meth:`LoiterModel.for_l1_period` gives ``gain = 1 - 0.073 (T/15)^2`` and
+``offset_m = 17.2 (T/15)^2``; that predicts 90.3 m for the period-10 row (measured 90.4).
+
+``LoiterModel()`` with no arguments is the plain constant-offset form (gain 1, offset 11 m, the
+reference's "10-12 m" at 80-100 m); the planner uses :meth:`LoiterModel.for_l1_period` unless
+given a model (for instance one fitted from a flight by ``loiterpath calibrate``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text_atomic
+from ..errors import InputError
+
+MODEL_FORMAT = "loiterpath-loiter-model"
+MODEL_VERSION = 1
+
+#: Constant outward offset (m) of the plain model ``LoiterModel()``.
+DEFAULT_OFFSET_M = 11.0
+#: Fit of the SITL figures at NAVL1_PERIOD 15 s (module docstring).
+REFERENCE_PERIOD_S = 15.0
+REFERENCE_GAIN = 0.927
+REFERENCE_OFFSET_M = 17.2
+
+# ISA troposphere.
+_T0_K = 288.15
+_LAPSE_K_PER_M = 0.0065
+_G = 9.80665
+_R_AIR = 287.05287
+_DENSITY_EXPONENT = _G / (_LAPSE_K_PER_M * _R_AIR) - 1.0  # rho/rho0 = (T/T0)^this
+
+
+def eas2tas(alt_amsl_m):
+    """ISA ratio of true to equivalent airspeed, sqrt(rho0/rho), at ``alt_amsl_m`` metres AMSL.
+
+    1 at sea level, about 1.034 at 684 m. Scalars or arrays; altitudes are clamped to -1..11 km.
+    """
+    h = np.clip(np.asarray(alt_amsl_m, dtype=float), -1000.0, 11000.0)
+    ratio = ((_T0_K - _LAPSE_K_PER_M * h) / _T0_K) ** _DENSITY_EXPONENT
+    out = 1.0 / np.sqrt(ratio)
+    return float(out) if out.ndim == 0 else out
+
+
+def _number(name: str, value, *, positive: bool = False) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or (positive and v <= 0.0):
+        raise InputError(f"{name} must be {'> 0' if positive else 'finite'}, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class LoiterModel:
+    """Flown loiter radius (m) = ``scale * gain * commanded + offset_m``.
+
+    ``scale`` is ISA EAS2TAS^2 at the loiter altitude AMSL when ``use_eas2tas`` (ArduPlane's default;
+    False models NAVL1_LIM_BANK set or an autopilot without the scaling), else 1. Radii in metres.
+    """
+
+    gain: float = 1.0
+    offset_m: float = DEFAULT_OFFSET_M
+    use_eas2tas: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gain", _number("loiter model gain", self.gain, positive=True))
+        object.__setattr__(self, "offset_m", _number("loiter model offset_m", self.offset_m))
+        if not isinstance(self.use_eas2tas, (bool, np.bool_)):
+            raise InputError(f"loiter model use_eas2tas must be true or false, got {self.use_eas2tas!r}")
+        object.__setattr__(self, "use_eas2tas", bool(self.use_eas2tas))
+
+    @classmethod
+    def for_l1_period(cls, period_s: float = REFERENCE_PERIOD_S, use_eas2tas: bool = True) -> "LoiterModel":
+        """Default model for NAVL1_PERIOD ``period_s`` (s), scaled from the SITL fit by (period/15)^2."""
+        p = _number("l1_period_s", period_s, positive=True)
+        k = (p / REFERENCE_PERIOD_S) ** 2
+        gain = max(1.0 - (1.0 - REFERENCE_GAIN) * k, 0.05)
+        return cls(gain=gain, offset_m=REFERENCE_OFFSET_M * k, use_eas2tas=use_eas2tas)
+
+    def scale(self, alt_amsl_m: float):
+        """The altitude factor: EAS2TAS^2 at ``alt_amsl_m`` (m AMSL) when ``use_eas2tas``, else 1."""
+        if not self.use_eas2tas:
+            return 1.0 if np.ndim(alt_amsl_m) == 0 else np.ones(np.shape(alt_amsl_m))
+        return eas2tas(alt_amsl_m) ** 2
+
+    def nav_radius(self, commanded_m, alt_amsl_m: float = 0.0):
+        """The circle ArduPlane's L1 controller aims at (m): ``scale * commanded``, before the offset.
+
+        This is the radius its loiter-exit test projects the aircraft onto.
+        """
+        return self.scale(alt_amsl_m) * np.abs(np.asarray(commanded_m, dtype=float)) + 0.0
+
+    def flown_radius(self, commanded_m, alt_amsl_m: float = 0.0):
+        """Radius (m) flown for a commanded |radius| ``commanded_m`` (m) at ``alt_amsl_m`` (m AMSL)."""
+        out = self.scale(alt_amsl_m) * self.gain * np.abs(np.asarray(commanded_m, dtype=float)) + self.offset_m
+        return float(out) if np.ndim(out) == 0 else out
+
+    def commanded_for(self, flown_m, alt_amsl_m: float = 0.0):
+        """Commanded radius (m, unquantised) that flies a circle of ``flown_m`` metres.
+
+        May be <= 0 when ``flown_m`` is below the offset; the caller checks it can be commanded.
+        """
+        out = (np.asarray(flown_m, dtype=float) - self.offset_m) / (self.scale(alt_amsl_m) * self.gain)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def to_dict(self) -> dict:
+        return {"format": MODEL_FORMAT, "version": MODEL_VERSION, "gain": self.gain,
+                "offset_m": self.offset_m, "use_eas2tas": self.use_eas2tas}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "LoiterModel":
+        """Inverse of :meth:`to_dict`; :class:`InputError` on a malformed description."""
+        if not isinstance(d, dict):
+            raise InputError("loiter model: expected a JSON object")
+        if d.get("format", MODEL_FORMAT) != MODEL_FORMAT:
+            raise InputError(f"loiter model: not a loiter model (format {d.get('format')!r})")
+        if d.get("version", MODEL_VERSION) != MODEL_VERSION:
+            raise InputError(f"loiter model: unsupported version {d.get('version')!r}")
+        missing = [k for k in ("gain", "offset_m") if k not in d]
+        if missing:
+            raise InputError(f"loiter model: missing {', '.join(missing)}")
+        return cls(gain=d["gain"], offset_m=d["offset_m"], use_eas2tas=d.get("use_eas2tas", True))
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the model as JSON, atomically."""
+        return write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "LoiterModel":
+        """Read a model saved by :meth:`save`; :class:`InputError` naming the file on any problem."""
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"loiter model {p}: cannot read ({exc.strerror or exc})") from None
+        except UnicodeDecodeError:
+            raise InputError(f"loiter model {p}: not a text file") from None
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"loiter model {p}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        try:
+            return cls.from_dict(d)
+        except InputError as exc:
+            raise InputError(f"{p}: {exc}") from None

@@ -1,0 +1,231 @@
+"""Kinematic fixed-wing airframe: coordinated, bank-limited turns with a lagged roll response,
+airspeed and altitude tracking with climb and sink limits, steady wind plus optional gusts, and a
+GPS-like noisy position report.
+
+Frame: local, x east, y north, metres, origin at home; altitude metres AMSL. ``yaw`` is the math
+heading of the air-relative velocity (radians from east, counter-clockwise); roll is positive right
+wing down (a right, clockwise turn). Speeds are m/s; EAS is equivalent airspeed, TAS true airspeed.
+
+The model is integrated in pure Python scalar arithmetic (fast enough for many vehicles at tens of
+times real time). Random numbers come from one ``numpy.random.Generator`` per airframe, drawn in
+blocks, so a seed gives a repeatable flight.
+
+Airspeed: the autopilot holds its airspeed *reading* at the target; the simulated sensor reads
+``airspeed_sensor_ratio`` of the true EAS. ArduPlane SITL's plane at AIRSPEED_CRUISE 22 flies about
+23.5 m/s true at 684 m AMSL (22.7 m/s EAS), which this reproduces.
+
+Roll response (calibrated against ArduPlane SITL, see docs/sim-fidelity.md): the roll angle follows
+the commanded bank through a first-order lag with ArduPlane's roll time constant and a roll-rate
+limit; in a sustained turn it settles short of the command, ``tan(roll) = roll_tracking *
+tan(nav_roll)``, as ArduPlane's plane does (its roll loop, whose integrator is limited, holds the
+bank against the airframe's roll stability with a steady error). That steady deficit is what makes
+the L1 loiter loop settle outside the commanded circle: the circle-tracking PD term has to supply
+the missing lateral acceleration from a radial error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .atmosphere import GRAVITY_MSS, eas2tas
+
+_BLOCK = 2048
+
+
+@dataclass(frozen=True)
+class AirframeModel:
+    """Fixed properties of the simulated airframe (not ArduPlane parameters).
+
+    Units: seconds, m/s, m/s^2, radians unless the name says otherwise.
+    """
+
+    roll_tau_s: float = 0.5            # first-order roll response time constant (ArduPlane RLL2SRV_TCONST)
+    roll_rate_max_dps: float = 75.0    # roll-rate limit, deg/s
+    roll_tracking: float = 0.737       # steady-state tan(roll)/tan(nav_roll) in a sustained turn
+    airspeed_sensor_ratio: float = 0.9675  # airspeed reading / true EAS (the autopilot holds the reading)
+    speed_tau_s: float = 2.0           # airspeed response time constant
+    accel_max: float = 3.0             # |d(EAS)/dt| limit in flight
+    climb_tau_s: float = 1.0           # climb-rate response time constant
+    ground_accel: float = 3.5          # takeoff-roll acceleration
+    ground_decel: float = 2.0          # braking when not thrusting on the ground
+    rotate_speed_frac: float = 0.7     # lift-off at this fraction of the cruise airspeed
+    trim_aoa_deg: float = 2.0          # angle of attack in level 1 g flight
+    gust_tau_s: float = 3.0            # gust correlation time
+    gps_tau_s: float = 20.0            # GPS error correlation time
+
+
+class Airframe:
+    """State and dynamics of one simulated aircraft; see the module docstring for frames."""
+
+    def __init__(self, x: float, y: float, alt_amsl_m: float, yaw: float, eas: float, *,
+                 on_ground: bool, ground_alt_amsl_m: float, wind_ms: tuple[float, float],
+                 gust_ms: float, gps_noise_m: float, rng: np.random.Generator,
+                 model: AirframeModel | None = None) -> None:
+        self.model = model or AirframeModel()
+        self.x = float(x)
+        self.y = float(y)
+        self.alt = float(alt_amsl_m)
+        self.yaw = float(yaw)
+        self.eas = float(eas)
+        self.roll = 0.0
+        self.roll_rate = 0.0
+        self.pitch = 0.0
+        self.climb = 0.0
+        self.on_ground = bool(on_ground)
+        self.ground_alt = float(ground_alt_amsl_m)
+        self.wind_e = float(wind_ms[0])
+        self.wind_n = float(wind_ms[1])
+        self.gust_ms = float(gust_ms)
+        self.gps_noise_m = float(gps_noise_m)
+        self._rng = rng
+        self._noise: list[float] = []
+        self._gust = [0.0, 0.0, 0.0]
+        self._gps_err = [0.0, 0.0]
+        self.throttle_pct = 0.0
+        self.vx = 0.0
+        self.vy = 0.0
+        self._update_velocity()
+
+    # --- randomness ----------------------------------------------------------------------
+    def _normal(self) -> float:
+        if not self._noise:
+            self._noise = self._rng.standard_normal(_BLOCK).tolist()
+        return self._noise.pop()
+
+    # --- derived -------------------------------------------------------------------------
+    @property
+    def eas2tas(self) -> float:
+        """EAS-to-TAS ratio at the current altitude."""
+        return eas2tas(self.alt)
+
+    @property
+    def tas(self) -> float:
+        """True airspeed (m/s)."""
+        return self.eas * eas2tas(self.alt)
+
+    @property
+    def airspeed_reading(self) -> float:
+        """What the autopilot's airspeed sensor reads (m/s, EAS as calibrated)."""
+        return self.eas * self.model.airspeed_sensor_ratio
+
+    @property
+    def wind(self) -> tuple[float, float]:
+        """Current wind (east, north) m/s including gusts."""
+        return (self.wind_e + self._gust[0], self.wind_n + self._gust[1])
+
+    @property
+    def groundspeed(self) -> float:
+        return math.hypot(self.vx, self.vy)
+
+    def gps_offset(self) -> tuple[float, float]:
+        """Current GPS position error (east, north) in metres."""
+        return (self._gps_err[0], self._gps_err[1])
+
+    def _update_velocity(self) -> None:
+        if self.on_ground:
+            v = self.eas
+            self.vx = v * math.cos(self.yaw)
+            self.vy = v * math.sin(self.yaw)
+            return
+        v = self.eas * eas2tas(self.alt)
+        we, wn = self.wind
+        self.vx = v * math.cos(self.yaw) + we
+        self.vy = v * math.sin(self.yaw) + wn
+
+    # --- dynamics ------------------------------------------------------------------------
+    def step(self, dt: float, nav_roll: float, target_eas: float, climb_dem: float,
+             thrust: bool, climb_max: float, sink_max: float, roll_limit: float,
+             throttle_cruise_pct: float, throttle_max_pct: float) -> None:
+        """Advance ``dt`` seconds with commanded bank ``nav_roll`` (rad, + right), airspeed
+        ``target_eas`` (m/s EAS) and climb rate ``climb_dem`` (m/s, + up). ``thrust`` False means
+        the motor is off (disarmed): the aircraft decelerates on the ground or glides."""
+        m = self.model
+        # gusts (first-order Gauss-Markov per axis)
+        if self.gust_ms > 0.0 and not self.on_ground:
+            a = dt / m.gust_tau_s
+            s = self.gust_ms * math.sqrt(2.0 * a)
+            g = self._gust
+            g[0] += -g[0] * a + s * self._normal()
+            g[1] += -g[1] * a + s * self._normal()
+            g[2] += -g[2] * a + 0.5 * s * self._normal()
+        # GPS error
+        if self.gps_noise_m > 0.0:
+            a = dt / m.gps_tau_s
+            s = self.gps_noise_m * math.sqrt(2.0 * a)
+            e = self._gps_err
+            e[0] += -e[0] * a + s * self._normal()
+            e[1] += -e[1] * a + s * self._normal()
+
+        if self.on_ground:
+            self._step_ground(dt, target_eas, climb_dem, thrust, throttle_max_pct)
+            return
+
+        # roll: first-order lag towards the bank the roll loop actually settles at, rate limited
+        cmd = min(max(nav_roll, -roll_limit), roll_limit)
+        target = math.atan(m.roll_tracking * math.tan(cmd))
+        rate = (target - self.roll) / m.roll_tau_s
+        rmax = math.radians(m.roll_rate_max_dps)
+        rate = min(max(rate, -rmax), rmax)
+        self.roll_rate = rate
+        self.roll += rate * dt
+
+        # airspeed
+        true_target = target_eas / m.airspeed_sensor_ratio
+        if thrust:
+            acc = (true_target - self.eas) / m.speed_tau_s
+        else:
+            acc = -0.5
+        acc = min(max(acc, -m.accel_max), m.accel_max)
+        self.eas = max(self.eas + acc * dt, 1.0)
+
+        # climb rate: first-order response to the (limited) demand
+        if not thrust:
+            climb_dem = min(climb_dem, -2.0)
+        cd = min(max(climb_dem, -sink_max), climb_max)
+        self.climb += (cd - self.climb) * min(dt / m.climb_tau_s, 1.0)
+        tas = self.eas * eas2tas(self.alt)
+        # coordinated turn: yaw rate g tan(roll) / V (clockwise for + roll)
+        self.yaw = (self.yaw - GRAVITY_MSS * math.tan(self.roll) / max(tas, 1.0) * dt) % (2.0 * math.pi)
+        self._update_velocity()
+        self.x += self.vx * dt
+        self.y += self.vy * dt
+        self.alt += (self.climb - self._gust[2]) * dt
+        n_load = 1.0 / max(math.cos(self.roll), 0.2)
+        self.pitch = math.asin(min(max(self.climb / max(tas, 1.0), -0.9), 0.9)) + math.radians(m.trim_aoa_deg) * n_load
+        if thrust:
+            thr = throttle_cruise_pct + (throttle_max_pct - throttle_cruise_pct) * (
+                0.8 * self.climb / max(climb_max, 0.1) + 0.15 * (n_load - 1.0) + 0.2 * acc / m.accel_max)
+            self.throttle_pct = min(max(thr, 0.0), throttle_max_pct)
+        else:
+            self.throttle_pct = 0.0
+        if self.alt <= self.ground_alt:
+            # touched the ground: stop there (no landing model)
+            self.alt = self.ground_alt
+            self.on_ground = True
+            self.climb = 0.0
+            self.roll = 0.0
+            self.pitch = 0.0
+
+    def _step_ground(self, dt: float, target_eas: float, climb_dem: float, thrust: bool,
+                     throttle_max_pct: float) -> None:
+        m = self.model
+        self.roll = 0.0
+        self.roll_rate = 0.0
+        self.climb = 0.0
+        self.alt = self.ground_alt
+        if thrust and target_eas > 0.0:
+            self.eas = min(self.eas + m.ground_accel * dt, max(target_eas / m.airspeed_sensor_ratio, 0.0))
+            self.throttle_pct = throttle_max_pct
+        else:
+            self.eas = max(self.eas - m.ground_decel * dt, 0.0)
+            self.throttle_pct = 0.0
+        self.pitch = 0.0
+        self._update_velocity()
+        self.x += self.vx * dt
+        self.y += self.vy * dt
+        if thrust and climb_dem > 0.0 and self.airspeed_reading >= m.rotate_speed_frac * max(target_eas, 1.0):
+            self.on_ground = False
+            self.climb = 0.0

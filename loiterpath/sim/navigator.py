@@ -1,0 +1,743 @@
+"""Mission execution and flight modes as ArduPlane does them, on top of :mod:`loiterpath.sim.l1`.
+
+Frame: local, x east, y north, metres, origin at home; altitudes metres AMSL; bearings compass
+degrees. Runs at ArduPlane's navigation rate (10 Hz); the vehicle calls :meth:`Navigator.navigate`.
+
+Behaviour reproduced (learned from ArduPlane's commands_logic.cpp, navigation.cpp, commands.cpp,
+mode_loiter.cpp; written here in our own words):
+
+* ``set_next_WP``: the previous waypoint is the last target (cross-tracking) except after a takeoff
+  or a mode change, where it is the current position; if the aircraft is already past the new
+  waypoint the previous waypoint is reset to the current position;
+* NAV_WAYPOINT: reached within ``min(WP_RADIUS * EAS2TAS^2, L1)`` scaled by the turn angle to the
+  next leg (param2, when set, overrides it; param3 pass-by moves the target along the leg), or on
+  crossing the line through the waypoint perpendicular to the leg;
+* loiters (LOITER_TURNS / UNLIM / TIME, RTL, LOITER, GUIDED): radius <= 1 m means WP_LOITER_RAD (its
+  sign picks the direction unless the item says counter-clockwise); in AUTO, while the loiter has
+  not started and the centre is more than 3 radii away, the aircraft tracks the line towards the
+  centre; turns are counted (bearing change to the centre) only once the L1 loop is on the circle;
+  after the turns (or time) it waits until its ground course is within 10 deg (+10 deg per full lap)
+  of the bearing to the next item, unless that item lies within 1.05 WP_LOITER_RAD of the centre;
+  with param4 > 0 (``loiter_xtrack``) the next leg starts from the exit point, otherwise from the
+  centre;
+* NAV_TAKEOFF: heading hold, climb at the climb limit to the item's altitude, then the next leg is
+  flown directly from the point where the takeoff completed;
+* NAV_RETURN_TO_LAUNCH and the end of the mission switch to RTL: loiter over home at RTL_ALTITUDE.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Mapping, Optional, Sequence
+
+from ..mission.items import (
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TURNS,
+    MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_INT,
+    MissionItem,
+)
+from .l1 import L1Controller, compass_bearing_deg, wrap_180
+
+# ArduPlane custom_mode numbers
+MODE_MANUAL = 0
+MODE_CIRCLE = 1
+MODE_STABILIZE = 2
+MODE_FBWA = 5
+MODE_FBWB = 6
+MODE_CRUISE = 7
+MODE_AUTO = 10
+MODE_RTL = 11
+MODE_LOITER = 12
+MODE_TAKEOFF = 13
+MODE_GUIDED = 15
+MODE_NAMES = {
+    MODE_MANUAL: "MANUAL", MODE_CIRCLE: "CIRCLE", MODE_STABILIZE: "STABILIZE", MODE_FBWA: "FBWA",
+    MODE_FBWB: "FBWB", MODE_CRUISE: "CRUISE", MODE_AUTO: "AUTO", MODE_RTL: "RTL",
+    MODE_LOITER: "LOITER", MODE_TAKEOFF: "TAKEOFF", MODE_GUIDED: "GUIDED",
+}
+
+# MAV_SEVERITY
+SEVERITY_WARNING = 4
+SEVERITY_NOTICE = 5
+SEVERITY_INFO = 6
+
+NAV_COMMANDS = frozenset({
+    MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_LAND, MAV_CMD_NAV_TAKEOFF,
+    30, 31, 82, 83, 84, 85, 92, 93, 94, 95,  # other NAV_* ids (handled as "skip")
+})
+MAV_CMD_DO_CHANGE_SPEED = 178
+LOITER_RADIUS_DEFAULT = 60.0
+
+
+@dataclass(frozen=True)
+class SimEvent:
+    """Something the MAVLink layer reports: ``kind`` "reached" (MISSION_ITEM_REACHED seq),
+    "current" (new current seq), "text" (STATUSTEXT with ``severity``) or "mode" (mode changed)."""
+
+    kind: str
+    seq: Optional[int] = None
+    text: str = ""
+    severity: int = SEVERITY_INFO
+
+
+@dataclass(frozen=True)
+class Cmd:
+    """One stored mission command in the local frame (x east, y north m; alt AMSL m)."""
+
+    seq: int
+    id: int
+    p1: float
+    p2: float
+    p3: float
+    p4: float
+    x: float
+    y: float
+    alt: float
+    has_latlon: bool
+    loiter_ccw: bool
+    loiter_xtrack: bool
+
+    @property
+    def is_nav(self) -> bool:
+        return self.id in NAV_COMMANDS
+
+
+def stored_loiter_radius(param3: float) -> float:
+    """|param3| as ArduPilot stores a LOITER_TURNS radius: whole metres up to 255, then 10 m steps."""
+    r = int(abs(param3)) if math.isfinite(param3) else 0
+    if r > 255:
+        r = min(r // 10, 255) * 10
+    return float(r)
+
+
+def make_cmds(items: Sequence[MissionItem], to_local: Callable[[float, float], tuple[float, float]],
+              home_alt: float) -> list[Cmd]:
+    """Convert stored mission items (item 0 = home placeholder) to :class:`Cmd`; index = seq."""
+    out: list[Cmd] = []
+    for seq, it in enumerate(items):
+        has_latlon = not (it.lat_e7 == 0 and it.lon_e7 == 0)
+        x, y = to_local(it.lat_deg, it.lon_deg)
+        alt = float(it.alt_m)
+        if it.frame not in (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT):
+            alt += home_alt  # relative (3/6) and, without terrain data, terrain frames
+        out.append(Cmd(seq=seq, id=int(it.command), p1=float(it.param1), p2=float(it.param2),
+                       p3=float(it.param3), p4=float(it.param4), x=float(x), y=float(y), alt=alt,
+                       has_latlon=has_latlon,
+                       loiter_ccw=bool(it.param3 < 0.0) if it.command in (
+                           MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TIME) else False,
+                       loiter_xtrack=bool(it.param4 > 0.0) if it.command in (
+                           MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME) else False))
+    return out
+
+
+class _Loc:
+    """A mutable target location: x, y (m local), alt (m AMSL), loiter flags."""
+
+    __slots__ = ("x", "y", "alt", "loiter_ccw", "loiter_xtrack")
+
+    def __init__(self, x: float = 0.0, y: float = 0.0, alt: float = 0.0,
+                 loiter_ccw: bool = False, loiter_xtrack: bool = False) -> None:
+        self.x, self.y, self.alt = x, y, alt
+        self.loiter_ccw, self.loiter_xtrack = loiter_ccw, loiter_xtrack
+
+    def copy(self) -> "_Loc":
+        return _Loc(self.x, self.y, self.alt, self.loiter_ccw, self.loiter_xtrack)
+
+
+def _proportion(px: float, py: float, a: _Loc, b: _Loc) -> float:
+    """Fraction of the way from a to b of the projection of P (>= 1 once past b's finish line)."""
+    dx, dy = b.x - a.x, b.y - a.y
+    d2 = dx * dx + dy * dy
+    if d2 < 0.001:
+        return 1.0
+    return ((px - a.x) * dx + (py - a.y) * dy) / d2
+
+
+class Navigator:
+    """ArduPlane's navigation: modes, mission sequencing, L1 targets, altitude and speed targets.
+
+    ``aircraft`` is the :class:`~loiterpath.sim.airframe.Airframe` (read for position/velocity);
+    ``params`` the live parameter dict; ``emit`` receives :class:`SimEvent`.
+    """
+
+    def __init__(self, aircraft, params: Mapping[str, float], home_alt: float,
+                 emit: Callable[[SimEvent], None]) -> None:
+        self.ac = aircraft
+        self.params = params
+        self.home_alt = home_alt
+        self.emit = emit
+        self.l1 = L1Controller()
+        self.cmds: list[Cmd] = []
+        self.mode = MODE_FBWA
+        self.armed = False
+        self.current_seq = 0        # current nav command seq (0 = none)
+        self._cmd: Optional[Cmd] = None
+        self._mission_running = False
+        self._mission_complete = False
+        self.prev_wp = _Loc()
+        self.next_wp = _Loc()
+        self.target_alt = home_alt
+        self.target_eas = float(params.get("AIRSPEED_CRUISE", 22.0))
+        self.crosstrack = False
+        self.next_wp_crosstrack = False
+        self.next_turn_angle = 90.0
+        self.wp_distance = 0.0
+        self.wp_proportion = 0.0
+        # loiter state
+        self.loiter_direction = 1
+        self.loiter_radius = 0.0
+        self.loiter_start_time: Optional[float] = None
+        self.loiter_sum_cd = 0.0
+        self.loiter_total_cd = 0.0
+        self.loiter_old_bearing = 0.0
+        self.condition_value = 0
+        self.loiter_time_max_s = 0.0
+        self.loiter_time_start: Optional[float] = None
+        # takeoff
+        self.takeoff_alt_rel = 0.0
+        self.takeoff_complete = True
+        self.hold_course_deg: Optional[float] = None
+        self.takeoff_mode_loiter: Optional[_Loc] = None
+        self.land_complete = False
+        # guided
+        self.guided_target: Optional[_Loc] = None
+        self.guided_radius: Optional[float] = None
+        self.new_airspeed: Optional[float] = None
+        # outputs
+        self.lat_acc = 0.0
+        self.fixed_roll: Optional[float] = None   # rad; modes that command a bank directly
+        self.wings_level = True
+        self.climb_override: Optional[float] = None
+        self.nav_active = False
+        self.time_s = 0.0
+
+    # --- params ------------------------------------------------------------------------------
+    def p(self, name: str, default: float) -> float:
+        v = self.params.get(name, default)
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return default
+
+    # --- helpers -----------------------------------------------------------------------------
+    def _current_loc(self) -> _Loc:
+        return _Loc(self.ac.x, self.ac.y, self.ac.alt)
+
+    def _text(self, text: str, severity: int = SEVERITY_INFO) -> None:
+        self.emit(SimEvent("text", None, text, severity))
+
+    def _next_nav_cmd(self, start: int) -> Optional[Cmd]:
+        for c in self.cmds[max(start, 1):]:
+            if c.is_nav:
+                return c
+        return None
+
+    def _loc_of(self, cmd: Cmd) -> _Loc:
+        return _Loc(cmd.x, cmd.y, cmd.alt, cmd.loiter_ccw, cmd.loiter_xtrack)
+
+    def set_next_wp(self, loc: _Loc) -> None:
+        """Make ``loc`` the target; previous waypoint per ArduPlane's cross-track rules."""
+        cur = self._current_loc()
+        if self.next_wp_crosstrack:
+            self.prev_wp = self.next_wp.copy()
+            self.crosstrack = True
+        else:
+            self.prev_wp = cur
+            self.next_wp_crosstrack = True
+            self.crosstrack = False
+        self.next_wp = loc
+        if _proportion(cur.x, cur.y, self.prev_wp, self.next_wp) >= 1.0 and (
+                self.prev_wp.x != self.next_wp.x or self.prev_wp.y != self.next_wp.y):
+            self._text("Resetting previous waypoint", SEVERITY_NOTICE)
+            self.prev_wp = cur
+        self.target_alt = loc.alt
+        self.loiter_angle_reset()
+        self._setup_turn_angle()
+
+    def _setup_turn_angle(self) -> None:
+        nxt = self._next_nav_cmd(self.current_seq + 1) if self._cmd is not None else None
+        if nxt is None or self._cmd is None:
+            self.next_turn_angle = 90.0
+            return
+        c = self._cmd
+        next_course = compass_bearing_deg(nxt.x - c.x, nxt.y - c.y)
+        course = compass_bearing_deg(self.next_wp.x - self.prev_wp.x, self.next_wp.y - self.prev_wp.y)
+        self.next_turn_angle = wrap_180(next_course - course)
+
+    def loiter_angle_reset(self) -> None:
+        self.loiter_sum_cd = 0.0
+        self.loiter_total_cd = 0.0
+
+    def _loiter_angle_update(self) -> None:
+        tb = self.l1.target_bearing_deg * 100.0
+        reached = self.l1.reached_loiter_target
+        if self.loiter_sum_cd == 0.0 and not reached:
+            delta = 0.0
+        elif self.loiter_sum_cd == 0.0:
+            delta = 1.0
+        else:
+            delta = tb - self.loiter_old_bearing
+        self.loiter_old_bearing = tb
+        delta = (delta + 18000.0) % 36000.0 - 18000.0
+        self.loiter_sum_cd += delta * self.loiter_direction
+
+    def _set_loiter_direction(self, loc: _Loc) -> None:
+        self.loiter_direction = -1 if loc.loiter_ccw else 1
+
+    def _default_loiter_direction(self) -> None:
+        self.loiter_direction = -1 if self.p("WP_LOITER_RAD", 80.0) < 0 else 1
+
+    # --- mode changes ------------------------------------------------------------------------
+    def set_mode(self, mode: int) -> bool:
+        """Enter ``mode`` (ArduPlane custom_mode); False if the simulator does not know it."""
+        if mode not in MODE_NAMES:
+            return False
+        old = self.mode
+        if old == MODE_AUTO and mode != MODE_AUTO:
+            self._mission_running = False
+        self.mode = mode
+        self.fixed_roll = None
+        self.climb_override = None
+        self.loiter_start_time = None
+        self.next_wp_crosstrack = False
+        self.crosstrack = False
+        cur = self._current_loc()
+        if mode == MODE_AUTO:
+            self.next_wp = cur.copy()
+            self.prev_wp = cur.copy()
+            self._start_or_resume()
+        elif mode == MODE_RTL:
+            self._do_rtl()
+        elif mode == MODE_LOITER:
+            self._default_loiter_direction()
+            self.prev_wp = cur.copy()
+            self.next_wp = cur.copy()
+            self.target_alt = cur.alt
+            self.loiter_angle_reset()
+        elif mode == MODE_GUIDED:
+            if self.guided_target is None:
+                self.guided_target = cur.copy()
+                self.guided_radius = None
+            self._set_guided_wp()
+        elif mode == MODE_TAKEOFF:
+            self.takeoff_mode_loiter = None
+            self.hold_course_deg = None
+            self.target_alt = self.home_alt + self.p("TKOFF_ALT", 50.0)
+        else:
+            self.target_alt = cur.alt if not self.ac.on_ground else self.home_alt
+        if old != mode:
+            self.emit(SimEvent("mode", None, MODE_NAMES[mode], SEVERITY_INFO))
+        return True
+
+    def _do_rtl(self) -> None:
+        self.next_wp_crosstrack = False
+        self.crosstrack = False
+        self.prev_wp = self._current_loc()
+        rtl_alt = self.p("RTL_ALTITUDE", 100.0)
+        alt = self.ac.alt if rtl_alt < 0 else self.home_alt + rtl_alt
+        self.next_wp = _Loc(0.0, 0.0, alt)
+        self.target_alt = alt
+        self._default_loiter_direction()
+        self.loiter_angle_reset()
+        self.loiter_start_time = None
+
+    def set_guided_target(self, x: float, y: float, alt: float, radius: Optional[float]) -> None:
+        """Store a GUIDED target (local m, AMSL m) and radius (m, signed; None = WP_LOITER_RAD)."""
+        self.guided_target = _Loc(x, y, alt, loiter_ccw=(radius is not None and radius < 0))
+        self.guided_radius = radius
+        if self.mode == MODE_GUIDED:
+            self._set_guided_wp()
+
+    def _set_guided_wp(self) -> None:
+        g = self.guided_target
+        assert g is not None
+        if self.p("WP_LOITER_RAD", 80.0) < 0 or g.loiter_ccw:
+            self.loiter_direction = -1
+        else:
+            self.loiter_direction = 1
+        self.prev_wp = self._current_loc()
+        self.next_wp = g.copy()
+        self.target_alt = g.alt
+        self.crosstrack = False
+        self.loiter_start_time = None
+        self.loiter_angle_reset()
+        self._setup_turn_angle()
+
+    # --- mission -----------------------------------------------------------------------------
+    def load(self, cmds: list[Cmd]) -> None:
+        """Replace the mission; a running mission restarts at its current seq if still valid."""
+        self.cmds = cmds
+        if self.current_seq >= len(cmds) or self.current_seq == 0:
+            self.current_seq = 1 if len(cmds) > 1 else 0
+            if len(cmds) > 1:
+                self.emit(SimEvent("current", self.current_seq))
+        self._mission_complete = False
+        self._cmd = None
+        if self.mode == MODE_AUTO and self._mission_running:
+            self._start_at(self.current_seq)
+
+    def set_current(self, seq: int) -> bool:
+        """Make ``seq`` the current item (0 means 1); starts it now when the mission is running."""
+        if seq < 0 or seq >= len(self.cmds) or len(self.cmds) <= 1:
+            return False
+        seq = max(seq, 1)
+        self._mission_complete = False
+        if self.mode == MODE_AUTO and self._mission_running:
+            self._start_at(seq)
+        else:
+            if seq != self.current_seq:
+                self.current_seq = seq
+                self.emit(SimEvent("current", seq))
+            self._cmd = None
+        return True
+
+    def _start_or_resume(self) -> None:
+        if len(self.cmds) <= 1:
+            self._mission_running = False
+            self._exit_mission("Aircraft in auto without a running mission")
+            return
+        if self._mission_complete or self.current_seq <= 0:
+            self.current_seq = 1
+            self._mission_complete = False
+        self._mission_running = True
+        self._start_at(self.current_seq)
+
+    def _start_at(self, seq: int) -> None:
+        """Run DO commands from ``seq`` until a nav command, and start it (or end the mission)."""
+        i = seq
+        while i < len(self.cmds):
+            c = self.cmds[i]
+            if c.is_nav:
+                if i != self.current_seq or self._cmd is None or self._cmd.seq != i:
+                    changed = i != self.current_seq
+                    self.current_seq = i
+                    if changed:
+                        self.emit(SimEvent("current", i))
+                self._cmd = c
+                self._start_command(c)
+                return
+            self._do_command(c)
+            i += 1
+        self._mission_complete = True
+        self._mission_running = False
+        self._cmd = None
+        self._exit_mission("Mission complete, changing mode to RTL")
+
+    def _exit_mission(self, text: str) -> None:
+        if self.mode == MODE_AUTO:
+            self.set_mode(MODE_RTL)
+            self._text(text)
+
+    def _do_command(self, c: Cmd) -> None:
+        if c.id == MAV_CMD_DO_CHANGE_SPEED:
+            speed = c.p2
+            if speed == -2.0:
+                self.new_airspeed = None
+            elif self.p("AIRSPEED_MIN", 9.0) <= speed <= self.p("AIRSPEED_MAX", 30.0) and c.p1 in (0.0, 1.0):
+                self.new_airspeed = speed
+                self._text(f"Set airspeed {int(speed)} m/s")
+
+    def _start_command(self, c: Cmd) -> None:
+        self.loiter_start_time = None
+        self.loiter_time_start = None
+        self.takeoff_complete = True
+        self.l1.reached_loiter_target = False
+        loc = self._loc_of(c)
+        if not c.has_latlon and c.id in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM,
+                                         MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME):
+            loc.x, loc.y = self.ac.x, self.ac.y
+            if c.alt == self.home_alt and c.id != MAV_CMD_NAV_WAYPOINT:
+                loc.alt = self.ac.alt
+        if c.id == MAV_CMD_NAV_TAKEOFF:
+            self.prev_wp = self._current_loc()
+            self.set_next_wp(loc)
+            self.takeoff_alt_rel = c.alt - self.home_alt
+            self.takeoff_complete = False
+            self.hold_course_deg = None
+        elif c.id == MAV_CMD_NAV_WAYPOINT:
+            self.set_next_wp(loc)
+        elif c.id == MAV_CMD_NAV_LAND:
+            self.land_complete = False
+            self.set_next_wp(loc)
+        elif c.id == MAV_CMD_NAV_LOITER_UNLIM:
+            self.set_next_wp(loc)
+            self._set_loiter_direction(loc)
+        elif c.id == MAV_CMD_NAV_LOITER_TURNS:
+            self.set_next_wp(loc)
+            self._set_loiter_direction(loc)
+            turns = max(c.p1, 0.0) if math.isfinite(c.p1) else 0.0
+            self.loiter_total_cd = turns * 36000.0
+            self.condition_value = 1
+        elif c.id == MAV_CMD_NAV_LOITER_TIME:
+            self.set_next_wp(loc)
+            self._set_loiter_direction(loc)
+            self.loiter_time_max_s = max(c.p1, 0.0)
+            self.condition_value = 1
+        elif c.id == MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            self.set_mode(MODE_RTL)
+        else:
+            self._text(f"Skipping invalid cmd #{c.id}", SEVERITY_WARNING)
+
+    def _advance(self) -> None:
+        c = self._cmd
+        assert c is not None
+        self.emit(SimEvent("reached", c.seq))
+        self._cmd = None
+        self._start_at(c.seq + 1)
+
+    # --- per-cycle navigation ----------------------------------------------------------------
+    def navigate(self, time_s: float) -> None:
+        """One 10 Hz navigation cycle: update loiter bookkeeping, run the mode, set L1 demands."""
+        self.time_s = time_s
+        ac = self.ac
+        self.wp_distance = math.hypot(self.next_wp.x - ac.x, self.next_wp.y - ac.y)
+        self.wp_proportion = _proportion(ac.x, ac.y, self.prev_wp, self.next_wp)
+        self._loiter_angle_update()
+        self.fixed_roll = None
+        self.wings_level = False
+        self.climb_override = None
+        self.target_eas = self.p("AIRSPEED_CRUISE", 22.0)
+        mode = self.mode
+        if not self.armed and ac.on_ground:
+            self.lat_acc = 0.0
+            self.wings_level = True
+            return
+        if mode == MODE_AUTO:
+            if self.new_airspeed is not None:
+                self.target_eas = self.new_airspeed
+            self._navigate_auto()
+        elif mode == MODE_RTL:
+            r = self.p("RTL_RADIUS", 0.0)
+            self.update_loiter(abs(r) if abs(r) > 1 else 0.0)
+        elif mode == MODE_LOITER:
+            self.update_loiter(0.0)
+        elif mode == MODE_GUIDED:
+            r = self.guided_radius
+            self.update_loiter(abs(r) if r is not None and abs(r) > 1 else 0.0)
+        elif mode == MODE_TAKEOFF:
+            self._navigate_takeoff_mode()
+        elif mode == MODE_CIRCLE:
+            self.fixed_roll = math.radians(self.p("ROLL_LIMIT_DEG", 65.0)) / 3.0
+        else:  # MANUAL / FBWA / STABILIZE / FBWB / CRUISE without a pilot: wings level
+            self.wings_level = True
+            self.l1.update_level_flight(ac.yaw)
+        self.lat_acc = self.l1.lat_acc_dem
+
+    def _l1_common(self) -> dict:
+        ac = self.ac
+        return dict(px=ac.x, py=ac.y, vx=ac.vx, vy=ac.vy, yaw=ac.yaw,
+                    period_s=max(self.p("NAVL1_PERIOD", 15.0), 1.0), damping=self.p("NAVL1_DAMPING", 0.75))
+
+    def update_waypoint(self, a: _Loc, b: _Loc) -> None:
+        self.l1.update_waypoint(self.time_s, a.x, a.y, b.x, b.y, xtrack_i_gain=self.p("NAVL1_XTRACK_I", 0.02),
+                                **self._l1_common())
+
+    def update_loiter(self, radius: float) -> None:
+        """ArduPlane's update_loiter: resolve the radius/direction, choose line or circle, and
+        start the loiter timer once on the circle (or past the centre's finish line)."""
+        if radius <= 1.0:
+            wlr = self.p("WP_LOITER_RAD", 80.0)
+            radius = LOITER_RADIUS_DEFAULT if abs(wlr) <= 1.0 else abs(wlr)
+            if self.next_wp.loiter_ccw:
+                self.loiter_direction = -1
+            else:
+                self.loiter_direction = -1 if wlr < 0 else 1
+        self.loiter_radius = radius
+        ac = self.ac
+        if (self.loiter_start_time is None and self.mode in (MODE_AUTO, MODE_GUIDED) and self.crosstrack
+                and math.hypot(self.next_wp.x - ac.x, self.next_wp.y - ac.y) > radius * 3.0):
+            self.update_waypoint(self.prev_wp, self.next_wp)
+        else:
+            self.l1.update_loiter(self.time_s, self.next_wp.x, self.next_wp.y, radius, self.loiter_direction,
+                                  eas2tas=ac.eas2tas, lim_bank_deg=self.p("NAVL1_LIM_BANK", 0.0),
+                                  target_airspeed_eas=self.target_eas, **self._l1_common())
+        if self.loiter_start_time is None and (self.l1.reached_loiter_target or self.wp_proportion > 1.0):
+            self.loiter_start_time = self.time_s
+            if self.mode == MODE_GUIDED:
+                self.emit(SimEvent("reached", 0))
+
+    def _navigate_auto(self) -> None:
+        c = self._cmd
+        if not self._mission_running or c is None:
+            self.wings_level = True
+            self.l1.update_level_flight(self.ac.yaw)
+            return
+        done = False
+        if c.id == MAV_CMD_NAV_TAKEOFF:
+            done = self._verify_takeoff()
+        elif c.id == MAV_CMD_NAV_WAYPOINT:
+            done = self._verify_nav_wp(c)
+        elif c.id == MAV_CMD_NAV_LOITER_UNLIM:
+            self.update_loiter(abs(c.p3) if abs(c.p3) > 1 else 0.0)
+        elif c.id == MAV_CMD_NAV_LOITER_TURNS:
+            done = self._verify_loiter_turns(c)
+        elif c.id == MAV_CMD_NAV_LOITER_TIME:
+            done = self._verify_loiter_time()
+        elif c.id == MAV_CMD_NAV_LAND:
+            done = self._verify_land(c)
+        else:
+            done = True
+        if done and self.mode == MODE_AUTO and self._cmd is c:
+            self._advance()
+
+    def _verify_takeoff(self) -> bool:
+        ac = self.ac
+        self.climb_override = self.p("TECS_CLMB_MAX", 5.0)
+        if self.hold_course_deg is None and ac.groundspeed > 5.0:
+            self.hold_course_deg = compass_bearing_deg(ac.vx, ac.vy)
+        if self.hold_course_deg is not None:
+            self.l1.update_heading_hold(self.hold_course_deg, ac.vx, ac.vy, ac.yaw,
+                                        max(self.p("NAVL1_PERIOD", 15.0), 1.0))
+        else:
+            self.l1.update_level_flight(ac.yaw)
+        if ac.on_ground:
+            self.wings_level = True
+        rel = ac.alt - self.home_alt
+        if rel > self.takeoff_alt_rel:
+            self._text(f"Takeoff complete at {rel:.2f}m")
+            self.hold_course_deg = None
+            self.takeoff_complete = True
+            cur = self._current_loc()
+            self.next_wp = cur.copy()
+            self.prev_wp = cur.copy()
+            self.next_wp_crosstrack = False
+            self.climb_override = None
+            return True
+        return False
+
+    def _verify_nav_wp(self, c: Cmd) -> bool:
+        ac = self.ac
+        acceptance = int(c.p2) if math.isfinite(c.p2) and c.p2 > 0 else 0
+        acceptance = min(acceptance, 255)
+        passby = int(c.p3) if math.isfinite(c.p3) and c.p3 > 0 else 0
+        passby = min(passby, 255)
+        target = self.next_wp
+        if passby > 0:
+            dx, dy = target.x - self.prev_wp.x, target.y - self.prev_wp.y
+            d = math.hypot(dx, dy)
+            if d > 0:
+                target = target.copy()
+                target.x += dx / d * passby
+                target.y += dy / d * passby
+        if self.crosstrack:
+            self.update_waypoint(self.prev_wp, target)
+        else:
+            self.update_waypoint(self._current_loc(), target)
+        if acceptance > 0:
+            acc_m = float(acceptance)
+        elif passby == 0:
+            acc_m = self.l1.turn_distance(self.p("WP_RADIUS", 50.0), ac.eas2tas, self.next_turn_angle)
+        else:
+            acc_m = 0.0
+        dist = math.hypot(target.x - ac.x, target.y - ac.y)
+        idx = c.seq
+        if dist <= acc_m:
+            self._text(f"Reached waypoint #{idx} dist {int(dist)}m")
+            return True
+        if _proportion(ac.x, ac.y, self.prev_wp, target) >= 1.0:
+            self._text(f"Passed waypoint #{idx} dist {int(dist)}m")
+            return True
+        return False
+
+    def _verify_loiter_turns(self, c: Cmd) -> bool:
+        r = stored_loiter_radius(c.p3)
+        self.update_loiter(r)
+        result = False
+        if not self.l1.reached_loiter_target:
+            result = False
+        elif self.condition_value != 0:
+            if self.loiter_sum_cd > self.loiter_total_cd and self.loiter_sum_cd > 1:
+                self.condition_value = 0
+                result = self._verify_loiter_heading(True)
+        else:
+            result = self._verify_loiter_heading(False)
+        if result:
+            self._text("Loiter orbits complete")
+        return result
+
+    def _verify_loiter_time(self) -> bool:
+        self.update_loiter(0.0)
+        result = False
+        if self.loiter_time_start is None:
+            if self.l1.reached_loiter_target and self.loiter_sum_cd > 1:
+                self.loiter_time_start = self.time_s
+        elif self.condition_value != 0:
+            if self.time_s - self.loiter_time_start > self.loiter_time_max_s:
+                self.condition_value = 0
+                result = self._verify_loiter_heading(True)
+        else:
+            result = self._verify_loiter_heading(False)
+        if result:
+            self._text("Loiter time complete")
+        return result
+
+    def _verify_loiter_heading(self, init: bool) -> bool:
+        nxt = self._next_nav_cmd(self.current_seq + 1)
+        if nxt is None:
+            return True
+        if init:
+            self.loiter_sum_cd = 0.0
+        centre = self.next_wp
+        wlr = abs(self.p("WP_LOITER_RAD", 80.0))
+        if math.hypot(nxt.x - centre.x, nxt.y - centre.y) < wlr * 1.05:
+            return True
+        ac = self.ac
+        bearing = compass_bearing_deg(nxt.x - ac.x, nxt.y - ac.y)
+        course = compass_bearing_deg(ac.vx, ac.vy)
+        err = abs(wrap_180(bearing - course))
+        expanded = 10.0 * int(abs(self.loiter_sum_cd) // 36000)
+        if err <= 10.0 + expanded:
+            if self.next_wp.loiter_xtrack:
+                self.next_wp = self._current_loc()
+            return True
+        return False
+
+    def _verify_land(self, c: Cmd) -> bool:
+        """Simplified landing: fly to the point, then descend straight ahead and stop on the ground."""
+        ac = self.ac
+        if not self.land_complete:
+            self.update_waypoint(self.prev_wp if self.crosstrack else self._current_loc(), self.next_wp)
+            if _proportion(ac.x, ac.y, self.prev_wp, self.next_wp) >= 1.0 or self.wp_distance < 5.0:
+                self.land_complete = True
+                self._text("Flare", SEVERITY_INFO)
+            return False
+        self.wings_level = True
+        self.l1.update_level_flight(ac.yaw)
+        self.target_alt = self.home_alt - 10.0
+        self.climb_override = -min(self.p("TECS_SINK_MAX", 5.0), 2.0)
+        return False
+
+    def _navigate_takeoff_mode(self) -> None:
+        ac = self.ac
+        tk_alt = self.home_alt + self.p("TKOFF_ALT", 50.0)
+        if self.takeoff_mode_loiter is None:
+            if ac.alt >= tk_alt - 1.0 and not ac.on_ground:
+                d = self.p("TKOFF_DIST", 200.0)
+                self.takeoff_mode_loiter = _Loc(ac.x + d * math.cos(ac.yaw), ac.y + d * math.sin(ac.yaw), tk_alt)
+                self.next_wp = self.takeoff_mode_loiter.copy()
+                self.prev_wp = self._current_loc()
+                self.target_alt = tk_alt
+                self._default_loiter_direction()
+                self._text(f"Takeoff complete at {ac.alt - self.home_alt:.2f}m")
+            else:
+                self.target_alt = tk_alt
+                self.climb_override = self.p("TECS_CLMB_MAX", 5.0)
+                if self.hold_course_deg is None and ac.groundspeed > 5.0:
+                    self.hold_course_deg = compass_bearing_deg(ac.vx, ac.vy)
+                if self.hold_course_deg is not None:
+                    self.l1.update_heading_hold(self.hold_course_deg, ac.vx, ac.vy, ac.yaw,
+                                                max(self.p("NAVL1_PERIOD", 15.0), 1.0))
+                else:
+                    self.l1.update_level_flight(ac.yaw)
+                if ac.on_ground:
+                    self.wings_level = True
+                return
+        self.update_loiter(0.0)
