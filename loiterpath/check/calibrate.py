@@ -179,8 +179,8 @@ def find_loiters(track: Track, centre_lat: float, centre_lon: float, radius_hint
     t = tr.t_s
     dt = float(np.median(np.diff(t)))
     gs = tr.groundspeed_ms
-    v = float(np.nanmedian(gs)) if gs is not None and np.isfinite(gs).any() else \
-        float(np.median(np.hypot(np.diff(x), np.diff(y)) / np.maximum(np.diff(t), 1e-9)))
+    # typical speed from the positions (a logged speed field may be missing or zero)
+    v = float(np.median(np.hypot(np.diff(x), np.diff(y)) / np.maximum(np.diff(t), 1e-9)))
     # window: a third of a turn of the smallest radius expected
     r_typ = float(radius_hint_m) if radius_hint_m else float(np.median(r))
     w = int(max(5, round((2 * math.pi * r_typ / max(v, 1.0)) / 3.0 / dt)))

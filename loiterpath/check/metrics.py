@@ -11,7 +11,9 @@ Phases of a track, in order:
 - *transit*: from the start until the loiter capture (or, if it never captures, until it first
   enters the radius band, or the end of the track);
 - *loiter*: from capture until the track clearly leaves the circle
-  (| r - R | > max(0.5 R, 5 band)) or ends;
+  (| r - R | > max(0.5 R, 5 band)) or ends; when it never captures, from its first entry into the
+  radius band to the end, and only the samples within that distance of the circle are used for
+  direction, radius, turns and altitude;
 - *after*: what follows the loiter (e.g. RTL).
 
 Transit cross-track error is the exact distance of each sample to the planned path (straight
@@ -130,7 +132,8 @@ class LoiterMetrics:
     over the plan's expected time. ``direction`` is from the sign of the angular rate about the
     centre over the loiter phase (the phase after first entering the band when never captured);
     ``angular_rate_deg_s`` is signed (+ counter-clockwise). Radius statistics and ``turns_completed``
-    (in the planned direction, negative when circling the other way) cover the loiter phase.
+    (in the planned direction, negative when circling the other way) cover the loiter phase;
+    ``n_points`` and ``duration_s`` count its samples near the circle.
     """
 
     reached_circle: bool
@@ -336,11 +339,11 @@ def compute_metrics(plan, track: Track, limits: Thresholds, start_time_s: Option
     i_reach = int(np.argmax(band)) if reached else None
     i_loit = i_cap if captured else i_reach
     exit_tol = max(0.5 * R, 5.0 * limits.capture_band_m)
-    if i_loit is not None:
+    if captured:
         away = np.flatnonzero(np.abs(r[i_loit:] - R) > exit_tol)
         i_end = i_loit + int(away[0]) if away.size else n
     else:
-        i_end = n
+        i_end = n  # not established: look at everything it did near the circle from then on
     i_tr_end = i_loit if i_loit is not None else n
 
     phase = np.full(n, PHASE_BEFORE, dtype=np.int8)
@@ -382,14 +385,18 @@ def compute_metrics(plan, track: Track, limits: Thresholds, start_time_s: Option
     # loiter phase
     exp_t = float(plan.expected_time_s)
     lsl = slice(i_loit, i_end) if i_loit is not None else slice(0, 0)
-    rl = r[lsl]
+    # samples of the phase near the circle (all of them once captured: the phase ends on leaving)
+    near = np.abs(r[lsl] - R) <= exit_tol
+    rl = r[lsl][near]
     nl = int(rl.size)
     direction = rate = turns = None
     rmean = rstd = rmin = rmax = rerr = rrms = gsm = altm = aem = aer = aex = None
     if nl >= 2:
-        unwrapped = np.unwrap(bearing[lsl])
-        delta = float(unwrapped[-1] - unwrapped[0])
-        dur = float(t[i_end - 1] - t[i_loit])
+        # angular rate about the centre, summed over consecutive samples both near the circle
+        dphi = wrap_pi(np.diff(bearing[lsl]))
+        both = near[1:] & near[:-1]
+        delta = float(np.sum(dphi[both]))
+        dur = float(np.sum(np.diff(t[lsl])[both]))
         rate = math.degrees(delta / dur) if dur > 0 else None
         if delta != 0.0:
             direction = "ccw" if delta > 0 else "cw"
@@ -398,10 +405,11 @@ def compute_metrics(plan, track: Track, limits: Thresholds, start_time_s: Option
         rmin, rmax = float(rl.min()), float(rl.max())
         rerr = rmean - R
         rrms = float(np.sqrt(np.mean((rl - R) ** 2)))
-        gl = gs[lsl]
+        gl = gs[lsl][near]
         gsm = _f(np.nanmean(gl)) if np.isfinite(gl).any() else None
-        altm = float(alt[lsl].mean())
-        aem, aer, aex = _stats(alt[lsl] - float(plan.loiter_alt_m))
+        al = alt[lsl][near]
+        altm = float(al.mean())
+        aem, aer, aex = _stats(al - float(plan.loiter_alt_m))
     loiter = LoiterMetrics(
         reached_circle=reached, reached_t_s=_f(t[i_reach]) if reached else None,
         captured=captured, capture_t_s=_f(t[i_cap]) if captured else None,
@@ -409,7 +417,7 @@ def compute_metrics(plan, track: Track, limits: Thresholds, start_time_s: Option
         time_ratio=_f((t[i_cap] - t0) / exp_t) if captured and exp_t > 0 else None,
         capture_lat=_f(lat[i_cap]) if captured else None, capture_lon=_f(lon[i_cap]) if captured else None,
         capture_x_m=_f(x[i_cap]) if captured else None, capture_y_m=_f(y[i_cap]) if captured else None,
-        n_points=nl, duration_s=float(t[i_end - 1] - t[i_loit]) if nl else 0.0,
+        n_points=nl, duration_s=float(np.sum(np.diff(t[lsl])[near[1:] & near[:-1]])) if nl >= 2 else 0.0,
         direction=direction, planned_direction=plan.direction, angular_rate_deg_s=_f(rate),
         radius_mean_m=rmean, radius_std_m=rstd, radius_min_m=rmin, radius_max_m=rmax, planned_radius_m=R,
         radius_error_m=rerr, radius_rms_error_m=rrms, turns_completed=_f(turns), planned_turns=float(plan.turns),

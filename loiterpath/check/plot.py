@@ -47,72 +47,78 @@ def plot_report(plan, track, report, path: str | os.PathLike, dpi: int = 110) ->
 
     m = report.metrics
     s = m.series
-    fig = Figure(figsize=(8.5, 8.0))
+    fig = Figure(figsize=(14.0, 6.6), layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
-
+    ax_all = fig.add_subplot(1, 2, 1)
+    ax_zoom = fig.add_subplot(1, 2, 2)
     pts = plan.path.sample(max(plan.path.length / 2000.0, 0.5)) if plan.path.length > 0 else \
         np.asarray([plan.path.start])
-    ax.plot(pts[:, 0], pts[:, 1], "--", color="black", lw=1.3, label=f"planned path ({plan.path.word or '-'})",
-            zorder=3)
     R = plan.circle_radius_m
-    a = np.linspace(0, 2 * math.pi, 361)
-    ax.plot(R * np.cos(a), R * np.sin(a), ":", color="tab:blue", lw=1.5,
-            label=f"planned circle R {R:.0f} m ({plan.direction})", zorder=3)
-    # circulation arrow at the top of the circle
-    k = 1.0 if plan.direction == "ccw" else -1.0
-    ax.annotate("", xy=(-k * 0.25 * R, R * 0.97), xytext=(k * 0.25 * R, R * 0.97),
-                arrowprops=dict(arrowstyle="->", color="tab:blue", lw=1.5), zorder=3)
     wp = np.asarray(plan.waypoints, dtype=float).reshape(-1, 3)
     frame = LocalFrame(plan.origin_lat, plan.origin_lon)
-    if wp.shape[0]:
-        wx, wy = frame.to_local(wp[:, 0], wp[:, 1])
-        ax.plot(wx, wy, "s", mfc="white", mec="black", ms=6, label="waypoints", zorder=5)
-    sx, sy, sth = plan.path.start
-    ax.plot([sx], [sy], marker=(3, 0, math.degrees(sth) - 90), color="black", ms=11, ls="none",
-            label="plan start", zorder=6)
-    ax.plot([0], [0], "+", color="tab:blue", ms=12, mew=2, label="sensor (circle centre)", zorder=6)
-
+    wx, wy = frame.to_local(wp[:, 0], wp[:, 1]) if wp.shape[0] else (np.empty(0), np.empty(0))
     before = s.phase == PHASE_BEFORE
-    if before.any():
-        ax.plot(s.x_m[before], s.y_m[before], color="0.7", lw=1.0, label="track before start", zorder=2)
     flown = ~before
-    vmax = 0.0
-    if flown.sum() >= 2:
-        xy = np.column_stack([s.x_m, s.y_m])
-        seg = np.stack([xy[:-1], xy[1:]], axis=1)[flown[1:] & flown[:-1]]
-        err = 0.5 * (s.error_m[:-1] + s.error_m[1:])[flown[1:] & flown[:-1]]
-        vmax = max(float(np.percentile(err, 99)) if err.size else 1.0, 1.0)
-        lc = LineCollection(seg, cmap="plasma", linewidths=2.2, zorder=4)
-        lc.set_array(err)
-        lc.set_clim(0.0, vmax)
-        ax.add_collection(lc)
-        cb = fig.colorbar(lc, ax=ax, shrink=0.8, pad=0.02)
-        cb.set_label("flown track: cross-track error, | r - R | on the circle (m)")
+    xy = np.column_stack([s.x_m, s.y_m])
+    both = flown[1:] & flown[:-1]
+    seg = np.stack([xy[:-1], xy[1:]], axis=1)[both]
+    err = 0.5 * (s.error_m[:-1] + s.error_m[1:])[both]
+    vmax = max(float(np.percentile(err, 99)) if err.size else 1.0, 1.0)
     tr, lo = m.transit, m.loiter
-    if tr.n_points:
-        ax.plot([tr.worst_x_m], [tr.worst_y_m], "o", mfc="none", mec="red", ms=12, mew=2,
-                label=f"worst transit error {tr.xtrack_max_m:.1f} m", zorder=7)
-    if lo.captured:
-        ax.plot([lo.capture_x_m], [lo.capture_y_m], "*", color="limegreen", mec="black", ms=17,
-                label=f"capture at {lo.capture_time_s:.1f} s (plan {lo.expected_time_s:.1f} s)", zorder=8)
-
-    ax.set_aspect("equal", adjustable="box")
-    xs = np.concatenate([pts[:, 0], s.x_m[flown] if flown.any() else [], [-R, R]])
-    ys = np.concatenate([pts[:, 1], s.y_m[flown] if flown.any() else [], [-R, R]])
-    pad = 0.06 * max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
-    ax.grid(True, color="0.9")
-    ax.set_xlabel("east of the sensor (m)")
-    ax.set_ylabel("north of the sensor (m)")
+    lc = None
+    for ax in (ax_all, ax_zoom):
+        ax.plot(pts[:, 0], pts[:, 1], "--", color="black", lw=1.3,
+                label=f"planned path ({plan.path.word or '-'}, {plan.path.length:.0f} m)", zorder=3)
+        a = np.linspace(0, 2 * math.pi, 361)
+        ax.plot(R * np.cos(a), R * np.sin(a), ":", color="tab:blue", lw=1.5,
+                label=f"planned circle R {R:.0f} m ({plan.direction})", zorder=5)
+        k = 1.0 if plan.direction == "ccw" else -1.0
+        ax.annotate("", xy=(-k * 0.3 * R, R * 1.06), xytext=(k * 0.3 * R, R * 1.06),
+                    arrowprops=dict(arrowstyle="->", color="tab:blue", lw=1.5), zorder=5)
+        if wp.shape[0]:
+            ax.plot(wx, wy, "s", mfc="white", mec="black", ms=6, label="waypoints", zorder=6)
+        sx, sy, sth = plan.path.start
+        ax.plot([sx], [sy], marker=(3, 0, math.degrees(sth) - 90), color="black", ms=11, ls="none",
+                label="plan start", zorder=6)
+        ax.plot([0], [0], "+", color="tab:blue", ms=12, mew=2, label="sensor (circle centre)", zorder=6)
+        if before.any():
+            ax.plot(s.x_m[before], s.y_m[before], color="0.7", lw=1.0, label="track before start", zorder=2)
+        if seg.shape[0]:
+            lc = LineCollection(seg, cmap="plasma", linewidths=2.2, zorder=4, label="flown track")
+            lc.set_array(err)
+            lc.set_clim(0.0, vmax)
+            ax.add_collection(lc)
+        if tr.n_points:
+            ax.plot([tr.worst_x_m], [tr.worst_y_m], "o", mfc="none", mec="red", ms=12, mew=2,
+                    label=f"worst transit error {tr.xtrack_max_m:.1f} m", zorder=7)
+        if lo.captured:
+            ax.plot([lo.capture_x_m], [lo.capture_y_m], "*", color="limegreen", mec="black", ms=17,
+                    label=f"capture at {lo.capture_time_s:.1f} s (plan {lo.expected_time_s:.1f} s)", zorder=8)
+        ax.set_aspect("equal", adjustable="box")
+        ax.grid(True, color="0.9")
+        ax.set_xlabel("east of the sensor (m)")
+        ax.set_ylabel("north of the sensor (m)")
+    xs = np.concatenate([pts[:, 0], s.x_m[flown], [-R, R]])
+    ys = np.concatenate([pts[:, 1], s.y_m[flown], [-R, R]])
+    span = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
+    cx, cy = 0.5 * (xs.max() + xs.min()), 0.5 * (ys.max() + ys.min())
+    h = 0.53 * span
+    ax_all.set_xlim(cx - h, cx + h)
+    ax_all.set_ylim(cy - h, cy + h)
+    z = 2.0 * R
+    ax_zoom.set_xlim(-z, z)
+    ax_zoom.set_ylim(-z, z)
+    ax_all.set_title("whole flight", fontsize=10)
+    ax_zoom.set_title("arrival and loiter", fontsize=10)
+    ax_all.legend(loc="best", fontsize=8, framealpha=0.85)
+    if lc is not None:
+        cb = fig.colorbar(lc, ax=[ax_all, ax_zoom], shrink=0.85, pad=0.02)
+        cb.set_label("flown track: cross-track error, | r - R | on the circle (m)")
     verdict = "PASS" if report.passed else "FAIL: " + ", ".join(report.failed)
     sub = (f"transit RMS {tr.xtrack_rms_m:.1f} m, max {tr.xtrack_max_m:.1f} m" if tr.n_points else "no transit") + \
         (f"; loiter {lo.direction}, R {lo.radius_mean_m:.1f} +- {lo.radius_std_m:.1f} m, {lo.turns_completed:.1f} turns"
          if lo.radius_mean_m is not None else "")
-    ax.set_title(f"{Path(str(report.track_source)).name}: {verdict}\n{sub}", fontsize=10)
-    ax.legend(loc="best", fontsize=8, framealpha=0.85)
-    fig.tight_layout()
+    fig.suptitle(f"{Path(str(report.track_source)).name}: {verdict}\n{sub}", fontsize=11)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return write_bytes_atomic(path, buf.getvalue())

@@ -40,12 +40,14 @@ WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / TWO_PI
 # A turn angle within _SNAP (rad) below 2*pi is a rounding artefact of 0 (a full loop is never
-# shorter than no loop, and flying it returns to the same pose).
-_SNAP = 1e-9
+# shorter than no loop, and flying it returns to the same pose). Keep these tolerances tight: near
+# tangent turn circles the Dubins distance is not Lipschitz in the goal, so a loose tolerance
+# accepts "paths" that miss the goal by 1e-10 but are 1e-8 shorter than any real one.
+_SNAP = 1e-12
 # Normalised centre distance below which two turn circles are taken as coincident.
-_ZERO = 1e-10
+_ZERO = 1e-12
 # Relative slack on the feasibility of LSR/RSL (|v| >= 2) and RLR/LRL (|v| <= 4).
-_DOMAIN = 1e-12
+_DOMAIN = 1e-14
 # Relative slack when choosing among (nearly) equally short words.
 _TIE = 1e-12
 # Normalised segment lengths below this are rounding noise and are dropped from built paths.

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from . import _inputs
-from .c2c import TWO_PI, _mod_v, shortest_path
+from .c2c import _DOMAIN, _ZERO, TWO_PI, _mod_v, shortest_path
 from .path import DubinsPath
 
 __all__ = ["dbm_path_to_circle", "dbm_lengths_to_circle"]
@@ -82,14 +82,14 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
             q = _mod_v(g - th1)
         tot = t + q
         tot += d
-        zero = d < 1e-10
+        zero = d < _ZERO
         if zero.any():
             single = _mod_v(np.broadcast_to((th1 - th0) if same_l else (th0 - th1), d.shape).copy())
             tot = np.where(zero, single, tot)
         best = tot if best is None else np.minimum(best, tot, out=best)
         # CCC on the same pair of circles (only when some pair is close enough)
         h = d * 0.25
-        feas = h <= 1.0 + 1e-12
+        feas = h <= 1.0 + _DOMAIN
         if not feas.any():
             continue
         np.minimum(h, 1.0, out=h)
@@ -124,7 +124,7 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
         vy += ay
         d2 = vx * vx
         d2 += vy * vy
-        feas = d2 >= 4.0 * (1.0 - 1e-12)
+        feas = d2 >= 4.0 * (1.0 - _DOMAIN)
         d2 -= 4.0
         np.maximum(d2, 0.0, out=d2)
         p = np.sqrt(d2, out=d2)

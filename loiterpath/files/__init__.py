@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 from typing import Optional, Union
 
-from ..errors import InputError, OperationError
+from ..errors import InputError
 from ..mission.items import Mission
 from ..mission.plan import Plan
 from . import geojson, kml, plan_json, qgc_plan, wpl
@@ -73,7 +73,8 @@ def write(obj: Union[Plan, Mission], path: Union[str, os.PathLike]) -> Path:
 
     From a Plan the mission formats use ``plan.mission``, ``plan.home`` (the home line/position of
     a PX4 mission) and ``plan.airspeed_ms`` (.plan cruiseSpeed). Raises :class:`InputError` for
-    a bad path or object, :class:`OperationError` when the write itself fails (old file kept).
+    a bad path or object; an ``OSError`` from the write itself (e.g. disk full) propagates, and
+    the old file, if any, is still in place.
     """
     target = check_output_path(path)
     fmt = format_of(target)
@@ -87,20 +88,17 @@ def write(obj: Union[Plan, Mission], path: Union[str, os.PathLike]) -> Path:
         raise InputError(f"cannot write {type(obj).__name__} to {target}: expected a Plan or a Mission")
     if plan is None and fmt not in ("waypoints", "qgc-plan"):
         raise InputError(f"cannot write {target}: a {fmt} file needs a Plan, not only a Mission")
-    try:
-        if fmt == "waypoints":
-            return wpl.write_waypoints(mission, target, home=home)
-        if fmt == "qgc-plan":
-            speeds = {"cruise_speed_ms": plan.airspeed_ms} if plan is not None else {}
-            return qgc_plan.write_qgc_plan(mission, target, home=home, **speeds)
-        assert plan is not None
-        if fmt == "geojson":
-            return geojson.write_geojson(plan, target)
-        if fmt == "kml":
-            return kml.write_kml(plan, target)
-        return plan_json.write_plan_json(plan, target)
-    except OSError as exc:  # e.g. disk full: the old file (if any) is still in place
-        raise OperationError(f"writing {target} failed: {exc.strerror or exc}") from exc
+    if fmt == "waypoints":
+        return wpl.write_waypoints(mission, target, home=home)
+    if fmt == "qgc-plan":
+        speeds = {"cruise_speed_ms": plan.airspeed_ms} if plan is not None else {}
+        return qgc_plan.write_qgc_plan(mission, target, home=home, **speeds)
+    assert plan is not None
+    if fmt == "geojson":
+        return geojson.write_geojson(plan, target)
+    if fmt == "kml":
+        return kml.write_kml(plan, target)
+    return plan_json.write_plan_json(plan, target)
 
 
 def read_mission(path: Union[str, os.PathLike], autopilot: Optional[str] = None) -> Mission:

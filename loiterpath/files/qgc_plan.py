@@ -15,11 +15,12 @@ What is written (what QGroundControl writes and MAVSDK's importer reads):
 
 Frames are written in QGroundControl's numbering (``_INT`` frames 5/6/11 as 0/3/10, the frame
 QGC itself saves) and read back as loiterpath's ``_INT`` numbers (0/3/10 -> 5/6/11); other frames
-pass through unchanged. Reading gives an ArduPilot mission's item 0 as ``NAV_WAYPOINT`` in
-``MAV_FRAME_GLOBAL_INT`` at ``plannedHomePosition`` (as MAVSDK's importer builds it).
+pass through unchanged. Reading gives an ArduPilot mission's item 0 as the home placeholder the
+planner writes (and a vehicle returns): ``NAV_WAYPOINT``, ``MAV_FRAME_GLOBAL`` (AMSL), params 0,
+``current`` set, at ``plannedHomePosition``.
 
 Round trip: JSON keeps float64 exactly, so params, positions and flags come back equal; not kept
-are ``current`` (read as False) and the home item's frame, params and flags.
+are the items' ``current`` flags (read as False) and anything of the home item but its position.
 """
 
 from __future__ import annotations
@@ -195,8 +196,8 @@ def from_dict(doc: Any, source: str = "plan", autopilot: Optional[str] = None) -
         if not isinstance(hp, list) or len(hp) != 3:
             raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
         h = [_float(v, f"{source}: plannedHomePosition") for v in hp]
-        items.insert(0, MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL_INT,
-                                    lat_deg=h[0], lon_deg=h[1], alt_m=h[2]))
+        items.insert(0, MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL,
+                                    lat_deg=h[0], lon_deg=h[1], alt_m=h[2], current=True))
     return Mission(items=tuple(items), autopilot=autopilot)
 
 

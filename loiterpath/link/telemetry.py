@@ -145,7 +145,7 @@ class TlogRecorder:
     Use as a context manager around the flight; the file appears (atomically) at ``path`` on close.
     """
 
-    def __init__(self, link: Link, path: str | os.PathLike, *, include_sent: bool = True):
+    def __init__(self, link: Link, path: str | os.PathLike, *, include_sent: bool = False):
         self.link = link
         self.path = Path(path)
         folder = self.path.parent if str(self.path.parent) else Path(".")

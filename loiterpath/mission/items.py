@@ -61,6 +61,15 @@ class MissionItem:
         return any(math.isnan(v) for v in (*self.params, self.lat_deg, self.lon_deg, self.alt_m))
 
 
+def _num(v: float):
+    """JSON has no NaN: write NaN (legal in some params) as null."""
+    return None if math.isnan(v) else v
+
+
+def _float(v) -> float:
+    return math.nan if v is None else float(v)
+
+
 @dataclass(frozen=True)
 class Mission:
     """An ordered mission for one autopilot family.
@@ -98,7 +107,7 @@ class Mission:
             "items": [
                 {
                     "command": it.command, "frame": it.frame,
-                    "params": [it.param1, it.param2, it.param3, it.param4],
+                    "params": [_num(v) for v in it.params],
                     "lat_deg": it.lat_deg, "lon_deg": it.lon_deg, "alt_m": it.alt_m,
                     "autocontinue": it.autocontinue, "current": it.current,
                 }
@@ -112,8 +121,8 @@ class Mission:
             items = tuple(
                 MissionItem(
                     command=int(it["command"]), frame=int(it["frame"]),
-                    param1=float(it["params"][0]), param2=float(it["params"][1]),
-                    param3=float(it["params"][2]), param4=float(it["params"][3]),
+                    param1=_float(it["params"][0]), param2=_float(it["params"][1]),
+                    param3=_float(it["params"][2]), param4=_float(it["params"][3]),
                     lat_deg=float(it["lat_deg"]), lon_deg=float(it["lon_deg"]), alt_m=float(it["alt_m"]),
                     autocontinue=bool(it.get("autocontinue", True)), current=bool(it.get("current", False)),
                 )

@@ -21,7 +21,7 @@ PLAN_FORMAT = "loiterpath-plan"
 PLAN_VERSION = 1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """An immutable mission plan. Distances in metres, speeds in m/s, times in seconds.
 
@@ -68,6 +68,13 @@ class Plan:
         object.__setattr__(self, "notes", tuple(self.notes))
         if self.direction not in ("cw", "ccw"):
             raise ValueError(f"direction must be 'cw' or 'ccw', got {self.direction!r}")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Plan):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def loiter_signed_radius_m(self) -> float:

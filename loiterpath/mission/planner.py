@@ -40,7 +40,7 @@ from .sampling import (
     default_min_spacing_m, sample_waypoints,
 )
 from .turn_radius import (
-    DEFAULT_BANK_MARGIN, L1_TRACKABLE_FRACTION, l1_trackable_radius_m, plan_turn_radius,
+    DEFAULT_BANK_MARGIN, L1_TRACKABLE_FRACTION, l1_distance_m, l1_trackable_radius_m, plan_turn_radius,
     wind_vector,
 )
 
@@ -297,7 +297,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         sampling = sample_waypoints(path, start_alt_m=start_alt_m, target_alt_m=loiter_alt_m,
                                     tolerance_m=chord_tolerance_m, min_spacing_m=min_spacing,
                                     max_climb_gradient=max_climb_gradient,
-                                    max_descent_gradient=max_descent_gradient)
+                                    max_descent_gradient=max_descent_gradient,
+                                    l1_distance_m=l1_distance_m(airspeed + math.hypot(*wind),
+                                                                l1_period_s, l1_damping))
     turn_time = _circle_time(circle, arrival_dir, airspeed, wind)
     target = Target(center_xy=(0.0, 0.0), commanded_radius_m=commanded, direction=arrival_dir, turns=turns,
                     alt_m=loiter_alt_m, after=after, loiter_time_s=turns * turn_time)

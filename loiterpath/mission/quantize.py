@@ -101,10 +101,10 @@ def representable_loiter_radius(radius_m: float, autopilot: str = "ardupilot",
         cand = float(step_fn(r))
         if cand > ARDUPILOT_FINE_LIMIT_M:  # ceil/round of 255.x
             cand = 260.0 if rounding == "up" else 255.0
+    elif r < 260.0:  # between the whole-metre and the 10 m ranges
+        cand = {"up": 260.0, "down": 255.0}.get(rounding, 255.0 if r - 255.0 <= 260.0 - r else 260.0)
     else:
         cand = float(step_fn(r / 10.0) * 10.0)
-        if cand < 260.0:  # 255 < r < 260 rounds to 250: choose between 255 and 260 instead
-            cand = {"up": 260.0, "down": 255.0}.get(rounding, 255.0 if r - 255.0 <= 260.0 - r else 260.0)
     return float(min(max(cand, lo), hi))
 
 

@@ -5,8 +5,13 @@ Local frame: x east, y north, metres; ``s`` is arc length along the path from it
 Spacing. A waypoint list is flown as straight legs between waypoints, so an arc of radius ``rho``
 sampled every ``ds`` metres is replaced by chords whose worst deviation (the sagitta) is
 ``rho * (1 - cos(ds / (2 rho)))``. The arc step is the largest that keeps this within the chord
-tolerance: ``ds = 2 rho acos(1 - tol / rho)`` (capped at a quarter turn per leg), and each arc is
-cut into equal pieces no longer than that. Straights need no interior points. Every junction
+tolerance: ``ds = 2 rho acos(1 - tol / rho)``. An L1 follower, though, only ever steers at a point
+``L1`` ahead on its *current* leg; legs much shorter than ``L1`` make it chase its own leg switches
+and it falls outside the turn. The SITL figures show it (49 m arcs in 25 m steps: 9-34 m RMS;
+30 m arcs in 10 m steps: worse, 27-50 m RMS), and so does the follower in
+``tests/mission/l1_follower.py`` (max deviation 39 m with 25 m steps on 39 m arcs, 31 m with
+0.75 L1 steps). So the arc step is at least ``ARC_STEP_L1_FRACTION * L1`` when the L1 distance
+is known, and at most a quarter turn; each arc is cut into equal pieces no longer than that. Straights need no interior points. Every junction
 between segments is a waypoint, and the last waypoint is the arrival point on the target circle.
 ArduPlane switches to the next leg ``min(WP_RADIUS, L1) * turn / 90 deg`` before a waypoint, so
 it cuts inside each one; a small chord tolerance keeps the turn per waypoint (``ds / rho``
@@ -41,6 +46,8 @@ DEFAULT_CHORD_TOLERANCE_M = 2.0
 MISSION_UPDATE_PERIOD_S = 0.1
 #: Default climb and descent gradient limit (m of height per m along the path).
 DEFAULT_MAX_CLIMB_GRADIENT = 0.1
+#: Shortest arc step as a fraction of the L1 distance (module docstring).
+ARC_STEP_L1_FRACTION = 0.75
 
 
 def default_min_spacing_m(groundspeed_ms: float) -> float:
@@ -48,10 +55,10 @@ def default_min_spacing_m(groundspeed_ms: float) -> float:
     return max(2.0, 2.0 * MISSION_UPDATE_PERIOD_S * float(groundspeed_ms))
 
 
-def arc_spacing_m(turn_radius_m: float, tolerance_m: float) -> float:
-    """Longest arc step (m) whose chord stays within ``tolerance_m`` of an arc of ``turn_radius_m``.
-
-    ``2 rho acos(1 - tol/rho)``, at most a quarter turn (``pi rho / 2``).
+def arc_spacing_m(turn_radius_m: float, tolerance_m: float, l1_distance_m: float | None = None) -> float:
+    """Arc step (m) for an arc of ``turn_radius_m``: the longest whose chord stays within
+    ``tolerance_m``, ``2 rho acos(1 - tol/rho)``, but at least ``ARC_STEP_L1_FRACTION * L1`` when
+    ``l1_distance_m`` is given; never more than a quarter turn (``pi rho / 2``).
     """
     rho = float(turn_radius_m)
     tol = float(tolerance_m)
@@ -59,9 +66,13 @@ def arc_spacing_m(turn_radius_m: float, tolerance_m: float) -> float:
         raise InputError(f"turn radius must be > 0, got {turn_radius_m!r}")
     if not (math.isfinite(tol) and tol > 0):
         raise InputError(f"chord tolerance must be > 0 m, got {tolerance_m!r}")
+    quarter = math.pi * rho / 2.0
     if tol >= rho * (1.0 - math.cos(math.pi / 4.0)):
-        return math.pi * rho / 2.0
-    return 2.0 * rho * math.acos(1.0 - tol / rho)
+        return quarter
+    step = 2.0 * rho * math.acos(1.0 - tol / rho)
+    if l1_distance_m is not None:
+        step = max(step, ARC_STEP_L1_FRACTION * float(l1_distance_m))
+    return min(step, quarter)
 
 
 def altitude_profile(s_m, length_m: float, start_alt_m: float, target_alt_m: float,
@@ -111,7 +122,8 @@ class Sampling:
 
 
 def sample_stations(path: DubinsPath, tolerance_m: float = DEFAULT_CHORD_TOLERANCE_M,
-                    min_spacing_m: float = 2.0) -> tuple[np.ndarray, np.ndarray, float]:
+                    min_spacing_m: float = 2.0,
+                    l1_distance_m: float | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Arc lengths (m) of the waypoints along ``path`` and which are junctions; also the arc step.
 
     See the module docstring for the rules. The start (s = 0) is not included; the end always is.
@@ -119,7 +131,7 @@ def sample_stations(path: DubinsPath, tolerance_m: float = DEFAULT_CHORD_TOLERAN
     length = path.length
     if length <= 0.0:
         return np.array([0.0]), np.array([True]), 0.0
-    step = arc_spacing_m(path.turn_radius, tolerance_m)
+    step = arc_spacing_m(path.turn_radius, tolerance_m, l1_distance_m)
     step = max(step, float(min_spacing_m))
     s_list: list[float] = []
     j_list: list[bool] = []
@@ -166,11 +178,16 @@ def _thin(xy: np.ndarray, start_xy: np.ndarray, min_spacing: float) -> np.ndarra
 def sample_waypoints(path: DubinsPath, *, start_alt_m: float, target_alt_m: float,
                      tolerance_m: float = DEFAULT_CHORD_TOLERANCE_M, min_spacing_m: float = 2.0,
                      max_climb_gradient: float = DEFAULT_MAX_CLIMB_GRADIENT,
-                     max_descent_gradient: float | None = None) -> Sampling:
-    """Sample ``path`` into waypoints for the ``waypoints`` encoding (module docstring)."""
+                     max_descent_gradient: float | None = None,
+                     l1_distance_m: float | None = None) -> Sampling:
+    """Sample ``path`` into waypoints for the ``waypoints`` encoding (module docstring).
+
+    Altitudes in metres (any one datum), ``tolerance_m`` the chord tolerance, ``min_spacing_m``
+    the closest two waypoints may be, ``l1_distance_m`` the autopilot's L1 distance (m) if known.
+    """
     if not (math.isfinite(min_spacing_m) and min_spacing_m > 0):
         raise InputError(f"min_spacing_m must be > 0, got {min_spacing_m!r}")
-    s, junction, step = sample_stations(path, tolerance_m, min_spacing_m)
+    s, junction, step = sample_stations(path, tolerance_m, min_spacing_m, l1_distance_m)
     xy = path.pose_at(s)[:, :2]
     keep = _thin(xy, np.asarray(path.start[:2]), min_spacing_m)
     s, xy, junction = s[keep], xy[keep], junction[keep]

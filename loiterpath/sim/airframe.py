@@ -15,8 +15,9 @@ Airspeed: the autopilot holds its airspeed *reading* at the target; the simulate
 23.5 m/s true at 684 m AMSL (22.7 m/s EAS), which this reproduces.
 
 Roll response (calibrated against ArduPlane SITL, see docs/sim-fidelity.md): the roll angle follows
-the commanded bank through a first-order lag with ArduPlane's roll time constant and a roll-rate
-limit; in a sustained turn it settles short of the command, ``tan(roll) = roll_tracking *
+the commanded bank through a first-order lag and a roll-rate limit (the closed-loop response of
+ArduPlane's roll controller, whose rate feed-forward makes it quicker than the nominal 0.5 s
+RLL2SRV_TCONST; 0.2 s reproduces SITL's corner cut and overshoot); in a sustained turn it settles short of the command, ``tan(roll) = roll_tracking *
 tan(nav_roll)``, as ArduPlane's plane does (its roll loop, whose integrator is limited, holds the
 bank against the airframe's roll stability with a steady error). That steady deficit is what makes
 the L1 loiter loop settle outside the commanded circle: the circle-tracking PD term has to supply
@@ -42,8 +43,8 @@ class AirframeModel:
     Units: seconds, m/s, m/s^2, radians unless the name says otherwise.
     """
 
-    roll_tau_s: float = 0.5            # first-order roll response time constant (ArduPlane RLL2SRV_TCONST)
-    roll_rate_max_dps: float = 75.0    # roll-rate limit, deg/s
+    roll_tau_s: float = 0.2            # first-order roll response time constant (fitted, see docs)
+    roll_rate_max_dps: float = 120.0   # roll-rate limit, deg/s
     roll_tracking: float = 0.737       # steady-state tan(roll)/tan(nav_roll) in a sustained turn
     airspeed_sensor_ratio: float = 0.9675  # airspeed reading / true EAS (the autopilot holds the reading)
     speed_tau_s: float = 2.0           # airspeed response time constant

@@ -6,7 +6,7 @@ loiterpath does not build or ship ArduPilot; see ``sitl/README.md`` for getting 
 The command line is the one ArduPilot's ``Tools/autotest/sim_vehicle.py`` builds for
 ``-v ArduPlane -f plane`` (options from ``libraries/AP_HAL_SITL/SITL_cmdline.cpp``)::
 
-    arduplane --model plane --home LAT,LON,ALT_AMSL,HEADING --speedup N -I INSTANCE \\
+    arduplane --model plane --home=LAT,LON,ALT_AMSL,HEADING --speedup N -I INSTANCE \\
               --defaults FILE1,FILE2 [-w]
 
 - ``--defaults`` takes a comma-separated list; later files override earlier ones, and a
@@ -247,7 +247,8 @@ class ArduPlaneSITL:
 
     def command(self) -> list[str]:
         """The argv that :meth:`start` runs."""
-        cmd = [str(self.binary), "--model", self.model, "--home", self.home_string,
+        # "--home=" keeps a negative latitude from reading as an option (SITL takes both forms)
+        cmd = [str(self.binary), "--model", self.model, f"--home={self.home_string}",
                "--speedup", f"{self.speedup:g}", "-I", str(self.instance)]
         if self.defaults_files:
             cmd += ["--defaults", ",".join(str(f) for f in self.defaults_files)]

@@ -10,8 +10,9 @@ libraries/AP_Mission/AP_Mission.cpp, read to learn the behaviour; nothing is cop
   asks for each item with the old ``MISSION_REQUEST``, re-asks every ~1 s (sim time) and cancels with
   ``MISSION_ACK(OPERATION_CANCELLED)`` after ~8 s without an item. An item with the wrong seq is
   answered ``INVALID_SEQUENCE`` and the upload goes on; an item that fails conversion ends the upload
-  with that result and leaves the old tail and the new head mixed. Only the link/system/component that
-  started an upload may feed it; others get ``DENIED``; downloads are ``DENIED`` while uploading.
+  with that result and leaves the old tail and the new head mixed. Only the system/component that
+  started an upload may feed or restart it; others get ``DENIED``; downloads are ``DENIED`` while
+  uploading.
 * Conversion (``mavlink_int_to_mission_cmd``): NaN only in param4 of ``NAV_WAYPOINT``, ``NAV_LAND``,
   ``NAV_TAKEOFF`` (any NaN elsewhere, any infinity anywhere -> ``INVALID_PARAMn``); command 0 ->
   ``INVALID``; unknown command -> ``UNSUPPORTED``; latitude/longitude out of range ->
@@ -391,9 +392,9 @@ class MissionStore:
         mtype = st.mission_type
         if st.upload is not None:
             up = st.upload
-            if (sysid, compid) != (up.sysid, up.compid) or link is not up.link:
+            if (sysid, compid) != (up.sysid, up.compid):
                 return [self._ack(link, sysid, compid, MAV_MISSION_DENIED, mtype)]
-            st.upload = None            # the same GCS restarts its upload
+            st.upload = None            # the same GCS (system/component, any link) restarts its upload
         if count > st.capacity:
             return [self._ack(link, sysid, compid, MAV_MISSION_NO_SPACE, mtype),
                     self._text(link, SEVERITY_WARNING, f"Only {st.capacity} items are supported")]
@@ -491,9 +492,10 @@ class MissionStore:
         if item.seq != up.request_i:
             out.append(self._ack(link, sysid, compid, MAV_MISSION_INVALID_SEQUENCE, mtype))
             return out
-        if (sysid, compid) != (up.sysid, up.compid) or link is not up.link:
+        if (sysid, compid) != (up.sysid, up.compid):
             out.append(self._ack(link, sysid, compid, MAV_MISSION_DENIED, mtype))
             return out
+        up.link = link                  # as ArduPilot: the uploader is known by system/component id
         res, stored = self._store_item(st, item)
         if res == MAV_MISSION_ACCEPTED and stored is not None:
             if st.atomic:

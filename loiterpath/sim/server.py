@@ -242,7 +242,7 @@ class SimServer:
         self._stop = threading.Event()
         self._started = threading.Event()
         self._error: Optional[BaseException] = None
-        self._text_queue: list[tuple[int, str]] = []
+        self._last_frozen_hb = 0.0
         self._sync_mission()
 
     # ------------------------------------------------------------------ lifecycle
@@ -310,7 +310,8 @@ class SimServer:
 
     @property
     def error(self) -> Optional[BaseException]:
-        """The exception that stopped the physics thread, if any."""
+        """The exception that stopped the physics (the flight model raised), if any; the server then
+        keeps answering with HEARTBEAT system_status CRITICAL and a STATUSTEXT saying why."""
         return self._error
 
     @property
@@ -337,10 +338,20 @@ class SimServer:
                 for key, ev in sel.select(timeout=wait):
                     self._on_event(key.data, ev)
                 with self.lock:
+                    if self._error is not None:
+                        self._frozen_heartbeat()
+                        self._pump_params()
+                        continue
                     n = 0
                     target = sim0 + (time.monotonic() - wall0) * self.speedup
                     while sim0 + (steps_done + 1) * self.dt <= target + 1e-9 and n < MAX_STEPS_PER_LOOP:
-                        events = self.vehicle.step(self.dt)
+                        try:
+                            events = self.vehicle.step(self.dt)
+                        except Exception as exc:  # noqa: BLE001 - the flight model failed: freeze it
+                            log.exception("the simulated vehicle failed; physics stopped")
+                            self._error = exc
+                            self._broadcast_text(M.MAV_SEVERITY_CRITICAL, f"Simulator failure: {exc}"[:150])
+                            break
                         steps_done += 1
                         n += 1
                         self._after_step(events or [])
@@ -352,6 +363,17 @@ class SimServer:
         except BaseException as exc:  # noqa: BLE001 - recorded for the owner, thread ends
             log.exception("simulator thread stopped")
             self._error = exc
+
+    def _frozen_heartbeat(self) -> None:
+        """After a flight-model failure: keep answering, and say so once a (wall) second."""
+        now = time.monotonic()
+        if now - self._last_frozen_hb < 1.0:
+            return
+        self._last_frozen_hb = now
+        hb = self._build(M.MAVLINK_MSG_ID_HEARTBEAT)
+        hb.system_status = M.MAV_STATE_CRITICAL
+        self._broadcast(hb)
+        self._broadcast_text(M.MAV_SEVERITY_CRITICAL, f"Simulator failure: {self._error}"[:150])
 
     def _after_step(self, events: Sequence[Any]) -> None:
         now = self.sim_time_s
@@ -386,6 +408,14 @@ class SimServer:
             self._broadcast_text(int(sev) if sev is not None else M.MAV_SEVERITY_INFO, str(text))
 
     def _sync_mission(self) -> None:
+        """Hand the stored mission to the vehicle when it changed and no upload is in progress.
+
+        The store is non-atomic (a download during or after a failed upload shows the mix), but the
+        vehicle is given the mission once per upload (when it completes, fails or times out) rather
+        than item by item: ArduPlane does not restart the active command when its storage changes.
+        """
+        if self.mission.receiving():
+            return
         if self.mission.version != self._mission_version:
             self._mission_version = self.mission.version
             self.vehicle.load_mission(self.mission.items())
@@ -706,8 +736,11 @@ class SimServer:
         sysid, compid = m.get_srcSystem(), m.get_srcComponent()
         now = self.sim_time_s
         if name.startswith("MISSION_") and name not in ("MISSION_SET_CURRENT", "MISSION_ACK", "MISSION_CURRENT"):
-            if name in ("MISSION_ITEM", "MISSION_ITEM_INT") and int(m.current) == 2 and int(m.mission_type) == 0:
-                self._guided_item(link, name, m, sysid, compid)
+            if name in ("MISSION_ITEM", "MISSION_ITEM_INT") and int(m.current) in (2, 3) and int(m.mission_type) == 0:
+                if int(m.current) == 2:
+                    self._guided_item(link, name, m, sysid, compid)
+                else:                       # change-altitude request: not simulated
+                    link.send(mav2.MAVLink_mission_ack_message(sysid, compid, M.MAV_MISSION_UNSUPPORTED, 0))
                 return
             self._send_out(self.mission.handle(link, name, m, sysid, compid, now))
             self._sync_mission()
@@ -744,9 +777,37 @@ class SimServer:
             self._param_set(link, m)
             return
         if name == "SETUP_SIGNING":
-            self._text(link, M.MAV_SEVERITY_WARNING, "SETUP_SIGNING not supported; start with a key")
+            self._setup_signing(link, m)
             return
         self.stats["ignored"] += 1
+
+    def _setup_signing(self, link: _Link, m: Any) -> None:
+        """SETUP_SIGNING: install (or, all zeros, remove) the key every link must sign with.
+
+        Refused while armed, as ArduPilot does. Afterwards every link must send a correctly signed
+        packet before it is answered again, and everything sent is signed.
+        """
+        if self.vehicle.armed:
+            self._text(link, M.MAV_SEVERITY_WARNING, "ERROR: Won't setup signing when armed")
+            return
+        key = bytes(m.secret_key) if not isinstance(m.secret_key, bytes) else m.secret_key
+        key = key.ljust(32, b"\0")[:32]
+        if not any(key) and int(m.initial_timestamp) == 0:
+            self.signing = None
+            for lk in self.links:
+                lk.authenticated = True
+                lk.enc.signing.secret_key = None
+                lk.enc.signing.sign_outgoing = False
+            return
+        verifier = SigningVerifier(key)
+        verifier.timestamp = max(verifier.timestamp, int(m.initial_timestamp))
+        self.signing = verifier
+        for lk in self.links:
+            lk.authenticated = False
+            lk.enc.signing.secret_key = key
+            lk.enc.signing.sign_outgoing = True
+            lk.enc.signing.link_id = 0
+            lk.enc.signing.timestamp = verifier.timestamp
 
     def _param_set(self, link: _Link, m: Any) -> None:
         pid = m.param_id if isinstance(m.param_id, str) else bytes(m.param_id).decode("ascii", "replace")

@@ -270,9 +270,10 @@ class SimVehicle:
         ac.step(PHYSICS_DT_S, nav_roll, nav.target_eas, climb_dem, thrust, climb_max, sink_max,
                 roll_limit, p.get("TRIM_THROTTLE", 45.0), p.get("THR_MAX", 100.0))
         tas = max(ac.tas, 1.0)
+        sin_fp = min(max(min(max(climb_dem, -sink_max), climb_max) / tas, -1.0), 1.0)
         pmax = math.radians(p.get("PTCH_LIM_MAX_DEG", 20.0))
         pmin = math.radians(p.get("PTCH_LIM_MIN_DEG", -25.0))
-        self._nav_pitch = min(max(math.asin(min(max(climb_dem, -sink_max), climb_max) / tas), pmin), pmax)
+        self._nav_pitch = min(max(math.asin(sin_fp), pmin), pmax)
         self._ticks += 1
 
     def _takeoff_wanted(self) -> bool:

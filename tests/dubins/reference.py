@@ -21,7 +21,12 @@ from __future__ import annotations
 import math
 
 TAU = 2.0 * math.pi
-SNAP = 1e-9  # a sweep within SNAP below 2*pi is a rounded 0
+SNAP = 1e-13  # a sweep within SNAP below 2*pi is a rounded 0
+# Tolerances stay near rounding level: close to tangent turn circles the Dubins distance is not
+# Lipschitz in the goal, and a loose tolerance admits near-miss "paths" measurably shorter than
+# any real one (a golden-section search finds them).
+ZERO = 1e-13  # coincident turn circles (relative to rho)
+DOMAIN = 1e-14  # relative slack on |C_s - C_g| >= 2 rho and <= 4 rho
 PHI = (math.sqrt(5.0) - 1.0) / 2.0  # golden ratio conjugate
 
 _SIDE = {"L": 1.0, "R": -1.0}
@@ -68,16 +73,16 @@ def _candidates(start, goal, rho: float):
             vx, vy = cg[0] - cs[0], cg[1] - cs[1]
             dist = math.hypot(vx, vy)
             if a == b:
-                if dist < 1e-10 * rho:
+                if dist < ZERO * rho:
                     out.append((a + "S" + b, [rho * _sweep(t0, t1, sa), 0.0, 0.0]))
                     continue
                 psi = math.atan2(vy, vx)
                 straight = dist
             else:
-                if dist < 2.0 * rho * (1.0 - 1e-12):
+                if dist < 2.0 * rho * (1.0 - DOMAIN):
                     continue
                 straight = math.sqrt(max(dist * dist - 4.0 * rho * rho, 0.0))
-                psi = math.atan2(vy, vx) + sa * math.asin(min(2.0 * rho / dist, 1.0))
+                psi = math.atan2(vy, vx) + sa * math.atan2(2.0 * rho, straight)  # not asin: ill-conditioned at 1
             out.append((a + "S" + b, [rho * _sweep(t0, psi, sa), straight, rho * _sweep(psi, t1, sb)]))
     # CCC: a middle circle touching both end circles, on either side of their centre line.
     for a in "LR":
@@ -87,7 +92,7 @@ def _candidates(start, goal, rho: float):
         cg = _centre(x1, y1, t1, sa, rho)
         vx, vy = cg[0] - cs[0], cg[1] - cs[1]
         dist = math.hypot(vx, vy)
-        if dist < 1e-10 * rho or dist > 4.0 * rho * (1.0 + 1e-12):
+        if dist < ZERO * rho or dist > 4.0 * rho * (1.0 + DOMAIN):
             continue
         h = math.sqrt(max(4.0 * rho * rho - 0.25 * dist * dist, 0.0))
         ux, uy = vx / dist, vy / dist
@@ -159,7 +164,7 @@ def c2c_length(start, goal, rho: float) -> float:
     lsx, lsy, rsx, rsy = x0 - s0, y0 + c0, x0 + s0, y0 - c0
     lgx, lgy, rgx, rgy = x1 - s1, y1 + c1, x1 + s1, y1 - c1
     best = math.inf
-    tiny = 1e-10 * rho
+    tiny = ZERO * rho
     for side, ax, ay, bx, by in ((1.0, lsx, lsy, lgx, lgy), (-1.0, rsx, rsy, rgx, rgy)):
         vx, vy = bx - ax, by - ay
         dist = hypot(vx, vy)
@@ -168,7 +173,7 @@ def c2c_length(start, goal, rho: float) -> float:
             continue
         psi = atan2(vy, vx)
         best = min(best, rho * (_sweep(t0, psi, side) + _sweep(psi, t1, side)) + dist)
-        if dist <= 4.0 * rho * (1.0 + 1e-12):  # CCC on these two circles, middle circle both sides
+        if dist <= 4.0 * rho * (1.0 + DOMAIN):  # CCC on these two circles, middle circle both sides
             h = math.sqrt(max(4.0 * rho * rho - 0.25 * dist * dist, 0.0))
             ux, uy = vx / dist, vy / dist
             for e in (1.0, -1.0):
@@ -182,10 +187,10 @@ def c2c_length(start, goal, rho: float) -> float:
     for side, ax, ay, bx, by in ((1.0, lsx, lsy, rgx, rgy), (-1.0, rsx, rsy, lgx, lgy)):
         vx, vy = bx - ax, by - ay
         dist = hypot(vx, vy)
-        if dist < 2.0 * rho * (1.0 - 1e-12):
+        if dist < 2.0 * rho * (1.0 - DOMAIN):
             continue
         straight = math.sqrt(max(dist * dist - 4.0 * rho * rho, 0.0))
-        psi = atan2(vy, vx) + side * math.asin(min(2.0 * rho / dist, 1.0))
+        psi = atan2(vy, vx) + side * atan2(2.0 * rho, straight)
         tot = rho * (_sweep(t0, psi, side) + _sweep(psi, t1, -side)) + straight
         if tot < best:
             best = tot
@@ -300,9 +305,11 @@ def brute_force_one(start, center, radius: float, turn_radius: float, direction:
     if direction not in ("cw", "ccw"):
         raise ValueError(direction)
     sd = 0.5 * math.pi if direction == "ccw" else -0.5 * math.pi
-    cx, cy = center
     r, rho = radius, turn_radius
-    start = tuple(float(v) for v in start)
+    # work relative to the start (at the origin) so far-away coordinates cost no precision
+    x0, y0, t0 = (float(v) for v in start)
+    cx, cy = float(center[0]) - x0, float(center[1]) - y0
+    start = (0.0, 0.0, t0)
 
     def f(phi: float) -> float:
         return c2c_length(start, (cx + r * math.cos(phi), cy + r * math.sin(phi), phi + sd), rho)

@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from loiterpath import files
@@ -85,7 +85,7 @@ items_strategy = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None)
 @given(items=st.lists(items_strategy, min_size=0, max_size=8), px4=st.booleans())
 def test_waypoints_round_trip_any_items(items, px4):
     autopilot = "px4" if px4 else "ardupilot"
@@ -130,8 +130,7 @@ def test_qgc_plan_round_trip(tmp_path, any_plan):
     want = any_plan.mission
     assert back.autopilot == want.autopilot and len(back) == len(want)
     if want.has_home:
-        h, wh = back.items[0], want.items[0]
-        assert (h.lat_deg, h.lon_deg, h.alt_m) == (wh.lat_deg, wh.lon_deg, wh.alt_m)
+        assert back.items[0] == want.items[0]  # the planner-style home placeholder comes back whole
     for got, w in zip(back.nav_items, want.nav_items):
         assert_items_equal(got, w, check_current=False)
     doc = json.loads(path.read_text())
@@ -167,7 +166,7 @@ def test_qgc_plan_frames_mapping(tmp_path):
     assert [it["frame"] for it in doc["mission"]["items"]] == [3, 0, 10]
     assert [it["AltitudeMode"] for it in doc["mission"]["items"]] == [1, 2, 4]
     back = files.read_mission(path)
-    assert [it.frame for it in back.items] == [5, 6, 5, 11]
+    assert [it.frame for it in back.items] == [0, 6, 5, 11]  # item 0: the home placeholder
 
 
 def test_qgc_plan_refuses_complex_item(tmp_path, plan):
@@ -234,3 +233,28 @@ def test_read_mission_from_route_formats_refused(tmp_path, plan):
         path = files.write(plan, tmp_path / f"r{suffix}")
         with pytest.raises(InputError, match="no mission"):
             files.read_mission(path)
+
+
+# ---------------------------------------------------------------- with the real planner
+
+@pytest.mark.parametrize("autopilot, encoding", [("ardupilot", "arcs"), ("ardupilot", "waypoints"),
+                                                 ("px4", "waypoints")])
+def test_planner_missions_round_trip_every_format(tmp_path, autopilot, encoding):
+    from loiterpath.mission import make_plan
+
+    plan = make_plan(start_lat=47.39, start_lon=8.53, start_alt_m=80.0, heading_deg=30.0,
+                     sensor_lat=47.3977, sensor_lon=8.5456, radius_m=120.0, loiter_alt_m=100.0,
+                     turn_radius_m=90.0, autopilot=autopilot, encoding=encoding, turns=2,
+                     home=(47.38, 8.52, 488.0))
+    for suffix in files.SUFFIXES:
+        files.write(plan, tmp_path / f"out{suffix}")
+    want = plan.mission
+    back = files.read_mission(tmp_path / "out.waypoints", autopilot=autopilot)
+    assert len(back) == len(want)
+    for got, w in zip(back.items, want.items):
+        assert_items_equal(got, w, close=wpl.within_tolerance)
+    back = files.read_mission(tmp_path / "out.plan")
+    assert back.autopilot == autopilot and len(back) == len(want)
+    for got, w in zip(back.items, want.items):
+        assert_items_equal(got, w, check_current=False)
+    assert files.read_mission(tmp_path / "out.json").to_dict() == want.to_dict()

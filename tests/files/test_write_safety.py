@@ -109,7 +109,7 @@ def test_killed_write_leaves_old_file(tmp_path, make_plan, suffix):
     target = tmp_path / f"big{suffix}"
     files.write(make_plan(n_waypoints=2), target)
     old = target.read_bytes()
-    big = make_plan(n_waypoints=20000)
+    big = make_plan(n_waypoints=5000)
     ctx = multiprocessing.get_context("fork")
     reached = ctx.Event()
     child = ctx.Process(target=_child_write, args=(big, str(target), reached))

@@ -102,14 +102,20 @@ def _arc(kind: str, angle_deg: float) -> Segment:
     return Segment(kind, math.radians(angle_deg) * PLAN_RADIUS)
 
 
-#: Six hand-made routes (C S C S): start pose, then turn, straight, turn, final straight.
-ROUTES: tuple[DubinsPath, ...] = (
-    DubinsPath((0.0, 0.0, 0.0), (_arc("L", 90), Segment("S", 500), _arc("R", 120), Segment("S", 400)), PLAN_RADIUS),
-    DubinsPath((0.0, 0.0, 1.0), (_arc("R", 180), Segment("S", 300), _arc("L", 90), Segment("S", 400)), PLAN_RADIUS),
-    DubinsPath((0.0, 0.0, 2.0), (_arc("L", 225), Segment("S", 400), _arc("L", 135), Segment("S", 400)), PLAN_RADIUS),
-    DubinsPath((0.0, 0.0, 3.0), (_arc("R", 100), Segment("S", 800), _arc("R", 200), Segment("S", 400)), PLAN_RADIUS),
-    DubinsPath((0.0, 0.0, 4.0), (_arc("R", 135), Segment("S", 250), _arc("L", 250), Segment("S", 400)), PLAN_RADIUS),
-    DubinsPath((0.0, 0.0, 5.0), (_arc("L", 160), Segment("S", 600), _arc("R", 100), Segment("S", 400)), PLAN_RADIUS),
+LEAD_IN_M = 300.0
+
+#: Six hand-made routes: a 300 m lead-in straight (the aircraft is established on it, as when it
+#: leaves a holding point), then turn, straight, turn, final straight (C S C S).
+ROUTES: tuple[DubinsPath, ...] = tuple(
+    DubinsPath((0.0, 0.0, th), (Segment("S", LEAD_IN_M),) + segs, PLAN_RADIUS)
+    for th, segs in (
+        (0.0, (_arc("L", 90), Segment("S", 500), _arc("R", 120), Segment("S", 400))),
+        (1.0, (_arc("R", 180), Segment("S", 300), _arc("L", 90), Segment("S", 400))),
+        (2.0, (_arc("L", 225), Segment("S", 400), _arc("L", 135), Segment("S", 400))),
+        (3.0, (_arc("R", 100), Segment("S", 800), _arc("R", 200), Segment("S", 400))),
+        (4.0, (_arc("R", 135), Segment("S", 250), _arc("L", 250), Segment("S", 400))),
+        (5.0, (_arc("L", 160), Segment("S", 600), _arc("R", 100), Segment("S", 400))),
+    )
 )
 
 
@@ -178,8 +184,8 @@ def path_crosstrack(path: DubinsPath, f: Flight, mask: np.ndarray) -> np.ndarray
 
 
 def fly_route(path: DubinsPath, mission: list[MissionItem], *, limit_s: float | None = None, **kw):
-    """Fly ``mission`` from the path's start pose; return (flight, cross-track samples) up to the
-    completion of the last item (the end of the path)."""
+    """Fly ``mission`` from the path's start pose; return (flight, cross-track samples) from 60 m
+    before the end of the lead-in straight to the completion of the last item (the path's end)."""
     x0, y0, th0 = path.start
     v = airborne_vehicle(x0, y0, th0, **kw)
     v.load_mission(mission)
@@ -188,8 +194,10 @@ def fly_route(path: DubinsPath, mission: list[MissionItem], *, limit_s: float | 
     if limit_s is None:
         limit_s = path.length / 20.0 + 120.0
     f = fly(v, until_s=limit_s, stop=lambda veh, ev: any(e.kind == "reached" and e.seq == last for e in ev))
-    mask = np.ones(f.t.size, dtype=bool)
-    return f, path_crosstrack(path, f, mask)
+    x0, y0, th0 = path.start
+    along = (f.x - x0) * math.cos(th0) + (f.y - y0) * math.sin(th0)
+    started = np.maximum.accumulate(along >= LEAD_IN_M - 60.0)
+    return f, path_crosstrack(path, f, started)
 
 
 def rms(a: np.ndarray) -> float:

@@ -6,10 +6,9 @@ flies straight at 20 m/s) so the MAVLink face is tested on its own; it is used i
 
 from __future__ import annotations
 
-import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
 os.environ.setdefault("MAVLINK20", "1")   # pymavlink clients speak MAVLink 2 (tests only)

@@ -22,9 +22,16 @@ def test_arduplane_sitl_heartbeat(arduplane_sitl):
         assert hb.autopilot == mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
         assert hb.type == mavutil.mavlink.MAV_TYPE_FIXED_WING
         # the parameters loiterpath's plane.parm sets are in effect
-        conn.mav.param_request_read_send(conn.target_system or 1, conn.target_component or 1, b"WP_LOITER_RAD", -1)
-        pv = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=10)
-        assert pv is not None and pv.param_value == pytest.approx(80.0)
+        pv = None
+        for _ in range(5):
+            conn.mav.param_request_read_send(conn.target_system or 1, conn.target_component or 1,
+                                             b"WP_LOITER_RAD", -1)
+            pv = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=5,
+                                 condition='PARAM_VALUE.param_id == "WP_LOITER_RAD"')
+            if pv is not None:
+                break
+        assert pv is not None, "no PARAM_VALUE for WP_LOITER_RAD"
+        assert pv.param_value == pytest.approx(80.0)
     finally:
         conn.close()
     assert arduplane_sitl.stop() is not None

@@ -1,0 +1,56 @@
+"""Arguments and error wording shared by the commands that talk to a vehicle (upload, download, fly)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Optional
+
+from ..errors import InputError, OperationError
+
+SIGNING_ENV = "LOITERPATH_SIGNING_KEY"
+
+
+def add_link_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--connect", required=True, metavar="URL",
+                   help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a "
+                        "serial device")
+    p.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to wait for the vehicle's heartbeat (default 10)")
+    p.add_argument("--signing-key", metavar="K", default=None,
+                   help=f"MAVLink 2 signing key: 64 hex characters or a passphrase (SHA-256, as MAVProxy); "
+                        f"default ${SIGNING_ENV} if set. Never printed")
+    p.add_argument("--baud", type=int, default=115200, help="serial baud rate (default 115200)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def signing_key(args) -> Optional[str]:
+    key = args.signing_key if args.signing_key is not None else os.environ.get(SIGNING_ENV)
+    return key or None
+
+
+def open_link(args, progress=None):
+    from ..link import connect
+
+    if not (args.timeout > 0):
+        raise InputError(f"--timeout must be > 0 s, got {args.timeout:g}")
+    return connect(args.connect, timeout_s=args.timeout, signing_key=signing_key(args), baud=args.baud,
+                   progress=progress)
+
+
+def failure(exc: Exception, *, mission_touched: bool) -> OperationError:
+    """An OperationError whose message always says what became of the vehicle's mission."""
+    from ..link.errors import PARTIAL_NOTE, UNCHANGED_NOTE
+
+    text = str(exc)
+    partial = bool(getattr(exc, "mission_may_be_partial", False)) and mission_touched
+    if PARTIAL_NOTE not in text and UNCHANGED_NOTE not in text:
+        if partial:
+            text += f"; {PARTIAL_NOTE}"
+        elif mission_touched:
+            text += "; the vehicle's mission may not be the one sent: check it by download"
+        else:
+            text += f"; {UNCHANGED_NOTE}"
+    err = OperationError(text)
+    err.mission_may_be_partial = partial
+    return err

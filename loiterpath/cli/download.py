@@ -1,0 +1,46 @@
+"""``loiterpath download --connect URL -o FILE``: read the vehicle's mission into a file."""
+
+from __future__ import annotations
+
+from ..progress import TerminalProgress
+from ._link_args import add_link_arguments, failure, open_link
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "download", help="download the vehicle's mission to a file",
+        description="Download the mission over MAVLink and write it as .waypoints or .plan (ArduPilot: "
+                    "item 0 is the vehicle's home).",
+        epilog="example: loiterpath download --connect udpin:127.0.0.1:14550 -o onboard.waypoints")
+    add_link_arguments(p)
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file (.waypoints or .plan)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..errors import InputError
+    from ..files import check_output_path, format_of, write
+    from ..link import LinkError, download
+
+    check_output_path(args.output)
+    if format_of(args.output) not in ("waypoints", "qgc-plan"):
+        raise InputError(f"{args.output}: a downloaded mission is written as .waypoints or .plan")
+    bar = TerminalProgress(quiet=args.quiet)
+    try:
+        link = open_link(args)
+    except LinkError as exc:
+        raise failure(exc, mission_touched=False) from exc
+    try:
+        try:
+            mission = download(link, progress=bar)
+        except LinkError as exc:
+            raise failure(exc, mission_touched=False) from exc
+        finally:
+            bar.close()
+    finally:
+        link.close()
+    path = write(mission, args.output)
+    n = len(mission.nav_items)
+    print(f"downloaded {len(mission.items)} item(s) ({n} after home)" if mission.has_home
+          else f"downloaded {n} item(s)", f"from system {link.target_system} ({link.autopilot}) to {path}")
+    return 0

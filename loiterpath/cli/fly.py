@@ -1,0 +1,124 @@
+"""``loiterpath fly``: route the aircraft to a loiter over a sensor, verified, flown and checked."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..errors import InputError
+from ..progress import TerminalProgress
+from ._link_args import add_link_arguments, failure, open_link
+
+
+def _latlon(text: str) -> tuple[float, float]:
+    try:
+        lat_s, lon_s = text.split(",")
+        lat, lon = float(lat_s), float(lon_s)
+    except ValueError:
+        raise InputError(f"--sensor must be LAT,LON in degrees, got {text!r}") from None
+    if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180):
+        raise InputError(f"--sensor: latitude must be within -90..90 and longitude -180..180, got {text!r}")
+    return lat, lon
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "fly", help="plan from the aircraft's predicted pose, upload, verify, fly to the sensor and check",
+        description="Read the aircraft's state, predict its pose when the new mission becomes active "
+                    "(measured link latency), plan the shortest flyable path to the loiter circle, upload "
+                    "and verify it, switch to AUTO, follow until the loiter is captured, record the track "
+                    "and check it.",
+        epilog="example: loiterpath fly --connect udpin:127.0.0.1:14550 --sensor=-35.35,149.17 "
+               "--radius 120 --alt 100 --direction cw --turns 2 --out flight1")
+    add_link_arguments(p)
+    p.add_argument("--sensor", required=True, metavar="LAT,LON",
+                   help="sensor position (degrees); write --sensor=LAT,LON when LAT is negative")
+    p.add_argument("--radius", required=True, type=float, metavar="M", help="loiter circle radius to fly (m)")
+    p.add_argument("--alt", required=True, type=float, metavar="M", help="loiter altitude above home (m)")
+    p.add_argument("--direction", choices=("cw", "ccw", "either"), default="either",
+                   help="loiter direction (default: the shorter path)")
+    p.add_argument("--turns", type=float, default=1.0, metavar="N", help="turns of the loiter (default 1)")
+    p.add_argument("--turn-radius", type=float, default=None, metavar="M",
+                   help="path turn radius (m); default from the vehicle's roll limit and cruise airspeed")
+    p.add_argument("--wind", default="0,0", metavar="E,N", help="wind velocity east,north (m/s) to plan for")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="folder for the plan, mission files, track (.tlog) and report (created if needed)")
+    p.add_argument("--until", choices=("capture", "turns"), default="turns",
+                   help="follow until the loiter is captured, or until the planned turns are flown (default)")
+    p.add_argument("--capture-timeout", type=float, default=None, metavar="S",
+                   help="vehicle seconds to wait for the capture (default max(60, 3 x planned time))")
+    p.add_argument("--latency", type=float, default=None, metavar="S",
+                   help="use this upload+switch latency (s, e.g. a previous run's) instead of measuring")
+    p.add_argument("--no-check", action="store_true", help="do not run the track checker")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .. import files
+    from ..fly import fly_to_sensor
+    from ..link import LinkError
+
+    lat, lon = _latlon(args.sensor)
+    for name in ("radius", "alt", "turns"):
+        v = getattr(args, name)
+        if not math.isfinite(v):
+            raise InputError(f"--{name} must be a finite number")
+    if args.radius <= 0:
+        raise InputError(f"--radius must be > 0 m, got {args.radius:g}")
+    if args.turns < 0:
+        raise InputError(f"--turns must be >= 0, got {args.turns:g}")
+    try:
+        wind = tuple(float(v) for v in args.wind.split(","))
+        assert len(wind) == 2 and all(math.isfinite(v) for v in wind)
+    except (ValueError, AssertionError):
+        raise InputError(f"--wind must be E,N in m/s, got {args.wind!r}") from None
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise InputError(f"--out {out}: exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+    bar = TerminalProgress(quiet=args.quiet)
+    try:
+        link = open_link(args)
+    except LinkError as exc:
+        raise failure(exc, mission_touched=False) from exc
+    try:
+        try:
+            res = fly_to_sensor(
+                link, sensor_lat=lat, sensor_lon=lon, radius_m=args.radius, loiter_alt_m=args.alt,
+                direction=args.direction, turns=args.turns, turn_radius_m=args.turn_radius, wind_ms=wind,
+                progress=bar, record_tlog=(out / "track.tlog") if out else None, check=not args.no_check,
+                until=args.until, capture_timeout_s=args.capture_timeout, latency_s=args.latency)
+        except LinkError as exc:
+            raise failure(exc, mission_touched=True) from exc
+        finally:
+            bar.close()
+    finally:
+        link.close()
+    written = []
+    if out is not None:
+        for name in ("plan.json", "mission.waypoints", "mission.plan"):
+            written.append(files.write(res.plan, out / name))
+        if res.report is not None:
+            from ..check import write_report
+            written.append(write_report(res.report, out / "report.json"))
+    plan = res.plan
+    up = res.upload
+    print(f"plan: {plan.path.word} {plan.expected_length_m:.0f} m, {plan.direction} circle "
+          f"R {plan.circle_radius_m:.1f} m (commanded {plan.commanded_radius_m:g} m), "
+          f"{len(plan.mission.items)} items, expected {plan.expected_time_s:.0f} s")
+    err = f", start {res.prediction_error_m:.1f} m from the prediction" if res.prediction_error_m is not None else ""
+    print(f"latency: predicted {res.latency.total_s:.3f} s ({res.latency.source}), actual "
+          f"{res.actual_latency_s:.3f} s{err}; upload {up.upload_s:.2f} s + verify {up.verify_s:.2f} s (verified)")
+    if res.captured:
+        print(f"loiter captured {res.capture_vehicle_s:.1f} s after the mission started")
+    else:
+        print("loiter NOT captured before the timeout")
+    for note in res.notes:
+        print(f"note: {note}")
+    if res.report is not None:
+        print(res.report.summary_text())
+    for p in written + ([res.track_path] if res.track_path else []):
+        print(f"wrote {p}")
+    ok = res.captured and (res.report is None or res.report.passed)
+    return 0 if ok else 1

@@ -1,0 +1,128 @@
+"""``loiterpath sim``: run the embedded ArduPlane-like simulator until Ctrl-C."""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import math
+import sys
+import time
+from typing import Optional, TextIO
+
+from ..errors import InputError
+
+EXAMPLE = """example:
+  loiterpath sim --listen udpin:127.0.0.1:14550 --home 47.397742,8.545594,488 --speedup 20
+  then, e.g.: mavproxy.py --master udpout:127.0.0.1:14550   (or pymavlink: mavutil.mavlink_connection(
+  "udpout:127.0.0.1:14550")); tcp:127.0.0.1:5760 listens for TCP clients instead"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "sim", help="run the embedded fixed-wing simulator (ArduPlane-like MAVLink on loopback)",
+        description="Run the embedded simulator: a fixed-wing that behaves like ArduPlane behind a MAVLink 2 "
+                    "server on loopback, until Ctrl-C.",
+        epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--listen", action="append", metavar="ADDR",
+                   help="udpin:127.0.0.1:PORT or tcp:127.0.0.1:PORT (repeatable; default udpin:127.0.0.1:14550)")
+    p.add_argument("--home", default="47.397742,8.545594,488", metavar="LAT,LON,ALT",
+                   help="home: latitude, longitude (degrees) and altitude (m AMSL)")
+    p.add_argument("--speedup", type=float, default=20.0, help="sim seconds per real second (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (gusts, GPS noise)")
+    p.add_argument("--wind-from", type=float, default=0.0, metavar="DEG", help="direction the wind blows FROM (deg)")
+    p.add_argument("--wind-speed", type=float, default=0.0, metavar="MS", help="steady wind speed (m/s)")
+    p.add_argument("--gust", type=float, default=0.0, metavar="MS", help="gust standard deviation (m/s)")
+    p.add_argument("--gps-noise", type=float, default=0.0, metavar="M", help="GPS position noise (m, 1 sigma)")
+    p.add_argument("--airborne", metavar="LAT,LON,ALT,HDG",
+                   help="start flying at this position, altitude above home (m) and compass heading (deg)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="ArduPlane parameter (repeatable)")
+    p.add_argument("--signing-key", metavar="K",
+                   help="require MAVLink 2 signing: 64 hex digits, or a passphrase (key = SHA-256 of it, as MAVProxy)")
+    p.add_argument("--quiet", action="store_true", help="no status line")
+    p.set_defaults(func=run)
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise InputError(f"--{what}: expected {n} comma-separated numbers, got {text!r}") from exc
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"--{what}: expected {n} comma-separated finite numbers, got {text!r}")
+    return vals
+
+
+def signing_key(text: Optional[str]) -> Optional[bytes]:
+    """64 hex digits -> those 32 bytes; any other text -> SHA-256 of it (MAVProxy's passphrase rule)."""
+    if text is None:
+        return None
+    if not text:
+        raise InputError("--signing-key must not be empty")
+    try:
+        if len(text) == 64:
+            return bytes.fromhex(text)
+    except ValueError:
+        pass
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def wind_vector(from_deg: float, speed_ms: float) -> tuple[float, float]:
+    """Wind blowing FROM ``from_deg`` (compass) at ``speed_ms`` -> velocity (east, north) m/s."""
+    if not (math.isfinite(from_deg) and math.isfinite(speed_ms)) or speed_ms < 0:
+        raise InputError("--wind-speed must be a finite number >= 0 and --wind-from finite")
+    a = math.radians(from_deg)
+    return (-speed_ms * math.sin(a), -speed_ms * math.cos(a))
+
+
+def _params(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for it in items:
+        name, sep, val = it.partition("=")
+        try:
+            out[name.strip()] = float(val)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise InputError(f"--param must look like NAME=VALUE, got {it!r}")
+    return out
+
+
+def _status(handle, stream: TextIO) -> None:
+    with handle.lock:
+        v = handle.vehicle
+        s = v.state()
+        links = len(handle.server.links)
+        line = (f"\rt={s.time_s:8.1f}s mode={int(v.mode):2d} {'ARMED' if v.armed else 'disarmed'} "
+                f"seq={int(v.current_seq):3d} alt={s.rel_alt_m:6.1f}m gs={s.groundspeed_ms:5.1f}m/s links={links}  ")
+    stream.write(line)
+    stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..sim import start_simulator
+
+    home = _floats(args.home, 3, "home")
+    airborne = _floats(args.airborne, 4, "airborne") if args.airborne else None
+    if not (math.isfinite(args.speedup) and args.speedup > 0):
+        raise InputError(f"--speedup must be a positive number, got {args.speedup}")
+    listen = args.listen or ["udpin:127.0.0.1:14550"]
+    handle = start_simulator(listen=listen, home=home, speedup=args.speedup, seed=args.seed,
+                             params=_params(args.param) or None, wind_ms=wind_vector(args.wind_from, args.wind_speed),
+                             gust_ms=args.gust, gps_noise_m=args.gps_noise, airborne=airborne,
+                             require_signing_key=signing_key(args.signing_key))
+    tty = (not args.quiet) and sys.stdout.isatty()
+    try:
+        if not args.quiet:
+            print(f"loiterpath sim: listening on {', '.join(handle.connection_strings)} "
+                  f"(speedup {args.speedup:g}); Ctrl-C to stop", file=sys.stderr)
+        while handle.server.running:
+            if tty:
+                _status(handle, sys.stdout)
+            time.sleep(0.5)
+        return 1
+    except KeyboardInterrupt:
+        if tty:
+            sys.stdout.write("\n")
+        return 0
+    finally:
+        handle.stop()

@@ -1,0 +1,483 @@
+"""The ground-station flow: route a flying aircraft to a loiter over a sensor, verified and checked.
+
+:func:`fly_to_sensor` on a connected :class:`~loiterpath.link.Link`:
+
+1. asks for telemetry (GLOBAL_POSITION_INT, VFR_HUD, MISSION_CURRENT at 10/10/2 Hz), timing each
+   COMMAND_LONG/COMMAND_ACK exchange: the median is the link's round trip ``rtt``;
+2. reads the flight parameters (roll limit, cruise airspeed, L1 period/damping) unless a turn
+   radius is given, and the home altitude (GLOBAL_POSITION_INT: AMSL minus relative);
+3. watches the aircraft for ``state_window_s``: position, ground velocity, course rate (turn rate)
+   and the vehicle clock's rate against the wall clock (a simulator may run faster than real time);
+4. **predicts the pose at the moment the new mission becomes active** and plans from it (below);
+5. uploads, verifies by download, makes item 1 (ArduPilot; 0 on PX4) current and switches to AUTO;
+6. follows MISSION_CURRENT and the position until the loiter is captured (on the flown circle
+   within max(8 %, 5 m), course within 20 deg of the tangent in the planned direction, held for
+   5 s of vehicle time) or a timeout, recording everything to a .tlog;
+7. hands the track to :func:`loiterpath.check.check_track` when that package is present.
+
+Latency model (wall seconds; all measured on this link, none guessed). An upload of ``n`` items is
+``n + 1`` request/item round trips plus the ACK, its verifying download ``n + 2`` round trips, and
+the switch two command round trips (set current item, set mode), so from the last telemetry sample
+the new mission becomes active after::
+
+    T = t_since_sample + t_plan + (2 n + 3) * rtt + 2 * rtt
+
+where ``t_plan`` is the measured time of a first planning pass, ``rtt`` the measured median round
+trip and ``n`` the item count of that first plan. The caller may instead pass ``latency_s`` (for
+instance the previous run's measured ``FlyResult.actual_latency_s``). The vehicle-time horizon is
+``T * clock_rate``. The pose is dead-reckoned over that horizon along a constant-curvature arc: the
+measured ground speed and course rate held constant (straight when the course rate is below
+0.5 deg/s). If the real upload runs so late that the aircraft is more than ``replan_m`` further along
+than predicted (packet loss, a slow radio), the flow plans and uploads again from a new prediction
+(at most ``max_replans`` times) rather than start a path the aircraft has already passed.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+from .errors import InputError, OperationError
+from .geo import WGS84
+from .progress import ProgressCallback
+
+log = logging.getLogger(__name__)
+
+CAPTURE_RADIUS_FRACTION = 0.08
+CAPTURE_RADIUS_MIN_M = 5.0
+CAPTURE_HEADING_DEG = 20.0
+CAPTURE_HOLD_S = 5.0
+LOITER_COMMANDS = (17, 18, 19)
+
+
+@dataclass(frozen=True)
+class AircraftState:
+    """What the aircraft was doing over the observation window (vehicle clock, seconds)."""
+
+    time_s: float
+    received_s: float
+    lat_deg: float
+    lon_deg: float
+    alt_rel_m: float
+    alt_amsl_m: float
+    course_deg: float
+    groundspeed_ms: float
+    turn_rate_dps: float  # course rate, positive = turning right (clockwise seen from above)
+    clock_rate: float  # vehicle seconds per wall second
+    airspeed_ms: float
+    mode: str
+
+
+@dataclass(frozen=True)
+class PredictedPose:
+    """Dead-reckoned pose ``horizon_s`` vehicle seconds after the state (constant speed and turn rate)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_rel_m: float
+    heading_deg: float
+    horizon_s: float
+
+
+@dataclass(frozen=True)
+class LatencyEstimate:
+    """Predicted time (wall s) until the new mission is active, and how it was obtained."""
+
+    rtt_s: float
+    items: int
+    plan_s: float
+    transfer_s: float
+    switch_s: float
+    total_s: float
+    source: str  # "measured" or "given"
+
+
+@dataclass(frozen=True)
+class FlyResult:
+    """The outcome of :func:`fly_to_sensor`. Times: wall seconds unless named ``*_vehicle_s``.
+
+    ``captured`` is True only when the loiter was seen captured; ``report`` is the checker's report
+    (None when the checker is not installed or ``check=False``); ``actual_latency_s`` is the measured
+    time from the state sample to the confirmed mode switch (feed it to the next run's
+    ``latency_s``); ``prediction_error_m`` the distance between the predicted start and the aircraft's
+    dead-reckoned position at the switch.
+    """
+
+    plan: Any
+    upload: Any
+    state: AircraftState
+    predicted: PredictedPose
+    latency: LatencyEstimate
+    actual_latency_s: float
+    prediction_error_m: Optional[float]
+    mission_start_vehicle_s: float
+    captured: bool
+    capture_vehicle_s: Optional[float]
+    flight_wall_s: float
+    track_path: Optional[Path]
+    report: Any
+    replans: int
+    notes: tuple[str, ...] = ()
+
+
+# ----------------------------------------------------------------------------- pure helpers
+def predict_pose(lat_deg: float, lon_deg: float, alt_rel_m: float, course_deg: float,
+                 groundspeed_ms: float, turn_rate_dps: float, horizon_s: float) -> PredictedPose:
+    """Dead-reckon along a constant-curvature arc (or a straight line below 0.5 deg/s) on WGS84."""
+    if horizon_s < 0 or not math.isfinite(horizon_s):
+        raise InputError(f"prediction horizon must be >= 0 s, got {horizon_s!r}")
+    v = max(groundspeed_ms, 0.0)
+    if abs(turn_rate_dps) < 0.5 or v < 0.5:
+        dist = v * horizon_s
+        lon2, lat2, _ = WGS84.fwd(lon_deg, lat_deg, course_deg, dist) if dist > 0 else (lon_deg, lat_deg, 0)
+        return PredictedPose(float(lat2), float(lon2), alt_rel_m, course_deg % 360.0, horizon_s)
+    w = math.radians(turn_rate_dps)
+    r = v / abs(w)
+    dpsi = w * horizon_s  # course change (rad), positive = right
+    c0 = math.radians(course_deg)
+    # displacement in the local north/east frame of a right (+) or left (-) arc
+    north = (math.sin(c0 + dpsi) - math.sin(c0)) * v / w
+    east = (-math.cos(c0 + dpsi) + math.cos(c0)) * v / w
+    dist = math.hypot(north, east)
+    az = math.degrees(math.atan2(east, north))
+    lon2, lat2, _ = WGS84.fwd(lon_deg, lat_deg, az, dist) if dist > 1e-6 else (lon_deg, lat_deg, 0)
+    del r
+    return PredictedPose(float(lat2), float(lon2), alt_rel_m, (course_deg + math.degrees(dpsi)) % 360.0,
+                         horizon_s)
+
+
+def estimate_latency(rtt_s: float, items: int, plan_s: float, since_sample_s: float) -> LatencyEstimate:
+    """Model above: ``since_sample + plan + (2 n + 3) rtt + 2 rtt`` (wall seconds)."""
+    transfer = (2 * items + 3) * rtt_s
+    switch = 2 * rtt_s
+    return LatencyEstimate(rtt_s=rtt_s, items=items, plan_s=plan_s, transfer_s=transfer, switch_s=switch,
+                           total_s=since_sample_s + plan_s + transfer + switch, source="measured")
+
+
+def _wrap180(a: float) -> float:
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def measure_state(samples: Sequence[Any]) -> AircraftState:
+    """AircraftState from consecutive TelemetrySamples (the last one is the state; rates by fit)."""
+    if not samples:
+        raise OperationError("no position telemetry from the vehicle (GLOBAL_POSITION_INT)")
+    last = samples[-1]
+    first = samples[0]
+    dt_v = last.time_s - first.time_s
+    dt_w = last.received_s - first.received_s
+    clock_rate = dt_v / dt_w if dt_w > 0.2 and dt_v > 0 else 1.0
+    courses = [s.course_deg for s in samples]
+    turn = 0.0
+    if dt_v > 0.2 and len(samples) >= 3:
+        unwrapped = [courses[0]]
+        for c in courses[1:]:
+            unwrapped.append(unwrapped[-1] + _wrap180(c - unwrapped[-1]))
+        ts = [s.time_s - first.time_s for s in samples]
+        tm, cm = statistics.fmean(ts), statistics.fmean(unwrapped)
+        den = sum((t - tm) ** 2 for t in ts)
+        if den > 0:
+            turn = sum((t - tm) * (c - cm) for t, c in zip(ts, unwrapped)) / den
+    speed = statistics.fmean(s.groundspeed_ms for s in samples[-3:])
+    return AircraftState(time_s=last.time_s, received_s=last.received_s, lat_deg=last.lat_deg,
+                         lon_deg=last.lon_deg, alt_rel_m=last.alt_rel_m, alt_amsl_m=last.alt_amsl_m,
+                         course_deg=last.course_deg, groundspeed_ms=speed, turn_rate_dps=turn,
+                         clock_rate=clock_rate, airspeed_ms=last.airspeed_ms, mode=last.mode)
+
+
+def loiter_item_index(mission, sensor_lat: float, sensor_lon: float) -> int:
+    """Index of the first loiter item centred on the sensor (within 2 m)."""
+    for i, it in enumerate(mission.items):
+        if it.command in LOITER_COMMANDS and i > (0 if mission.has_home else -1):
+            _, _, d = WGS84.inv(sensor_lon, sensor_lat, it.lon_deg, it.lat_deg)
+            if d <= 2.0:
+                return i
+    raise OperationError("the plan's mission has no loiter item at the sensor")
+
+
+def on_circle(sample, sensor_lat: float, sensor_lon: float, radius_m: float, direction: str) -> bool:
+    """True when ``sample`` is on the circle (max(8 %, 5 m)) flying its tangent within 20 deg."""
+    az, _, d = WGS84.inv(sensor_lon, sensor_lat, sample.lon_deg, sample.lat_deg)
+    if abs(d - radius_m) > max(CAPTURE_RADIUS_FRACTION * radius_m, CAPTURE_RADIUS_MIN_M):
+        return False
+    tangent = az + (90.0 if direction == "cw" else -90.0)
+    return abs(_wrap180(sample.course_deg - tangent)) <= CAPTURE_HEADING_DEG
+
+
+# ----------------------------------------------------------------------------- the flow
+def _timed(fn, *args, **kwargs) -> tuple[Any, float]:
+    t0 = time.monotonic()
+    out = fn(*args, **kwargs)
+    return out, time.monotonic() - t0
+
+
+def mission_round_trip(link, *, timeout_s: float = 1.0) -> Optional[float]:
+    """Seconds for one mission-protocol exchange (MISSION_REQUEST_LIST -> MISSION_COUNT), or None.
+
+    The probe ends with MISSION_ACK(ACCEPTED) so a PX4 vehicle leaves its download state at once.
+    """
+    from .link.mission import MISSION_TYPE_MISSION, _is_mission_msg
+
+    t0 = time.monotonic()
+    link.send(link.mav.mission_request_list_encode(link.target_system, link.target_component,
+                                                   MISSION_TYPE_MISSION))
+    msg = link.recv_match("MISSION_COUNT", timeout_s, condition=lambda m: _is_mission_msg(link, m))
+    dt = time.monotonic() - t0
+    link.send(link.mav.mission_ack_encode(link.target_system, link.target_component, 0, MISSION_TYPE_MISSION))
+    return dt if msg is not None else None
+
+
+def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float, loiter_alt_m: float,
+                  direction: str = "either", turns: float = 1, turn_radius_m: Optional[float] = None,
+                  after: str = "loiter", wind_ms: Sequence[float] = (0.0, 0.0), encoding: Optional[str] = None,
+                  progress: Optional[ProgressCallback] = None, record_tlog: Optional[str | Path] = None,
+                  check: bool = True, until: str = "turns", capture_timeout_s: Optional[float] = None,
+                  latency_s: Optional[float] = None, max_replans: int = 1, replan_m: Optional[float] = None,
+                  state_window_s: float = 1.0, telemetry_hz: float = 10.0,
+                  upload_timeout_s: float = 1.5, retries: int = 5, plan_options: Optional[dict] = None) -> FlyResult:
+    """Plan from the predicted pose, upload + verify, start, follow until captured; see the module doc.
+
+    ``until``: ``"capture"`` stops following once the loiter is captured; ``"turns"`` (default)
+    keeps recording for the planned turns (so the checker can count them). ``capture_timeout_s``:
+    vehicle seconds to wait for the capture after the switch (default
+    ``max(60, 3 * plan.expected_time_s)``). ``latency_s``: use this (wall s, e.g. the previous run's
+    ``actual_latency_s``) instead of the measured model. ``record_tlog``: path of the .tlog to write.
+    Raises :class:`~loiterpath.link.LinkError` (upload/verify/switch failures, with
+    ``mission_may_be_partial``), :class:`InputError` for bad arguments.
+    """
+    from .link import mission as lmission
+    from .link.telemetry import TelemetryState, TlogRecorder
+    from .link.vehicle import read_flight_params, request_message_interval, set_mode
+
+    if until not in ("capture", "turns"):
+        raise InputError(f"until must be 'capture' or 'turns', got {until!r}")
+    from .mission import make_plan
+
+    notes: list[str] = []
+    recorder = TlogRecorder(link, record_tlog) if record_tlog is not None else None
+    positions: list = []
+    tracker = TelemetryState(link.autopilot, link.target_system)
+    if link.last_heartbeat is not None:
+        tracker.update(link.last_heartbeat)
+    fresh: list = []
+
+    def keep(msg) -> None:
+        if msg.get_srcSystem() != link.target_system:
+            return
+        s = tracker.update(msg)
+        if s is not None:
+            positions.append(msg)
+            fresh.append(s)
+
+    def take_fresh() -> list:
+        out = list(fresh)
+        fresh.clear()
+        return out
+
+    def next_sample(after_s: float, timeout_s: float = 2.0):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for s in take_fresh():
+                if s.received_s > after_s:
+                    return s
+            link.recv(0.05)
+        return None
+
+    link.add_listener(keep)
+    report_progress = progress or (lambda d, t, w: None)
+    try:
+        report_progress(0, 5, "reading the aircraft's state")
+        cmd_rtts = []
+        for name, hz in (("GLOBAL_POSITION_INT", telemetry_hz), ("VFR_HUD", telemetry_hz),
+                         ("MISSION_CURRENT", min(telemetry_hz, 2.0))):
+            try:
+                _, dt = _timed(request_message_interval, link, name, hz)
+                cmd_rtts.append(dt)
+            except OperationError as exc:
+                notes.append(f"could not set the {name} rate: {exc}")
+        mission_rtts = [dt for dt in (mission_round_trip(link) for _ in range(3)) if dt is not None]
+        if not mission_rtts:
+            notes.append("no answer to MISSION_REQUEST_LIST: upload latency modelled from command round trips")
+        params = read_flight_params(link)
+        if params.l1_period_s is None:
+            notes.append("L1 period parameter not read: planning with 15 s")
+        obs = []
+        t_end = time.monotonic() + state_window_s
+        while time.monotonic() < t_end or len(obs) < 3:
+            s = next_sample(obs[-1].received_s if obs else 0.0, timeout_s=5.0)
+            if s is None:
+                raise OperationError("no position telemetry from the vehicle (GLOBAL_POSITION_INT) for 5 s")
+            obs.append(s)
+            obs.extend(take_fresh())
+        state = measure_state(obs)
+        rtt_cmd = statistics.median(cmd_rtts) if cmd_rtts else None
+        rtt_mis = statistics.median(mission_rtts) if mission_rtts else None
+        if rtt_mis is None and rtt_cmd is None:
+            raise OperationError("the vehicle answered neither commands nor mission requests: cannot "
+                                 "measure the link latency (is it the right vehicle, does it need signing?)")
+        rtt_mis = rtt_mis if rtt_mis is not None else rtt_cmd
+        rtt_cmd = rtt_cmd if rtt_cmd is not None else rtt_mis
+        home_alt = state.alt_amsl_m - state.alt_rel_m
+        plan_kw = dict(plan_options or {})
+        plan_kw.update(sensor_lat=sensor_lat, sensor_lon=sensor_lon, radius_m=radius_m,
+                       loiter_alt_m=loiter_alt_m, direction=direction, turns=turns, after=after,
+                       wind_ms=tuple(wind_ms), autopilot="ardupilot" if link.autopilot == "ardupilot" else "px4",
+                       encoding=encoding, home=(state.lat_deg, state.lon_deg, home_alt))
+        airspeed = params.airspeed_cruise_ms
+        if airspeed is None and math.isfinite(state.airspeed_ms) and state.airspeed_ms > 1:
+            airspeed = state.airspeed_ms
+            notes.append("cruise airspeed parameter not read: using the VFR_HUD airspeed")
+        if turn_radius_m is not None:
+            plan_kw["turn_radius_m"] = turn_radius_m
+            if airspeed:
+                plan_kw["airspeed_ms"] = airspeed
+        else:
+            if params.roll_limit_deg is None or airspeed is None:
+                raise OperationError("cannot read the roll limit (ROLL_LIMIT_DEG / LIM_ROLL_CD) or cruise "
+                                     "airspeed (AIRSPEED_CRUISE / TRIM_ARSPD_CM): give the turn radius")
+            plan_kw.update(airspeed_ms=airspeed, bank_limit_deg=params.roll_limit_deg)
+        if params.l1_period_s is not None:
+            plan_kw.setdefault("l1_period_s", params.l1_period_s)
+        if params.l1_damping is not None:
+            plan_kw.setdefault("l1_damping", params.l1_damping)
+
+        def plan_from(st: AircraftState, horizon_wall_s: float):
+            pose = predict_pose(st.lat_deg, st.lon_deg, st.alt_rel_m, st.course_deg, st.groundspeed_ms,
+                                st.turn_rate_dps, horizon_wall_s * st.clock_rate)
+            plan = make_plan(start_lat=pose.lat_deg, start_lon=pose.lon_deg, start_alt_m=pose.alt_rel_m,
+                             heading_deg=pose.heading_deg, **plan_kw)
+            return pose, plan
+
+        report_progress(1, 5, "planning from the predicted pose")
+        (_, draft), t_plan = _timed(plan_from, state, 0.0)  # measures planning time and item count
+        replans = 0
+        while True:
+            obs.extend(take_fresh())
+            window = [o for o in obs if o.received_s >= obs[-1].received_s - state_window_s]
+            state = measure_state(window if len(window) >= 3 else obs[-3:])
+            since = time.monotonic() - state.received_s
+            n = len(draft.mission.items)
+            if latency_s is not None:
+                latency = LatencyEstimate(rtt_mis, n, t_plan, float(latency_s), 0.0,
+                                          float(latency_s) + since, "given")
+            else:
+                transfer = (2 * n + 3) * rtt_mis
+                switch = 2 * rtt_cmd
+                latency = LatencyEstimate(rtt_mis, n, t_plan, transfer, switch,
+                                          since + t_plan + transfer + switch, "measured")
+            (predicted, plan), t_plan = _timed(plan_from, state, latency.total_s)
+            t_upload0 = time.monotonic()
+            report_progress(2, 5, "uploading and verifying")
+            up = lmission.upload(link, plan.mission, timeout_s=upload_timeout_s, retries=retries,
+                                 progress=progress)
+            elapsed = time.monotonic() - state.received_s + latency.switch_s
+            late_m = (elapsed - latency.total_s) * state.clock_rate * state.groundspeed_ms
+            limit = replan_m if replan_m is not None else max(0.5 * plan.turn_radius_m, 20.0)
+            if late_m > limit and replans < max_replans:
+                replans += 1
+                notes.append(f"upload took {time.monotonic() - t_upload0:.2f} s, the aircraft {late_m:.0f} m "
+                             "further than predicted: planned and uploaded again")
+                draft = plan
+                if latency_s is not None:
+                    latency_s = elapsed
+                else:
+                    rtt_mis = max(rtt_mis, (time.monotonic() - t_upload0) / (2 * n + 3))
+                continue
+            break
+        report_progress(3, 5, "switching to the new mission")
+        lmission.set_current(link, 1 if plan.mission.has_home else 0)
+        set_mode(link, "AUTO")
+        t_switch = time.monotonic()
+        actual_latency = t_switch - state.received_s
+        start_vehicle = state.time_s + actual_latency * state.clock_rate
+        after_switch = next_sample(t_switch)
+        pred_err = None
+        if after_switch is not None:
+            # where the aircraft was when the new mission became active, from the first sample after
+            back = max(after_switch.time_s - start_vehicle, 0.0)
+            lon_b, lat_b, _ = WGS84.fwd(after_switch.lon_deg, after_switch.lat_deg,
+                                        (after_switch.course_deg + 180.0) % 360.0,
+                                        back * after_switch.groundspeed_ms)
+            _, _, pred_err = WGS84.inv(predicted.lon_deg, predicted.lat_deg, lon_b, lat_b)
+            pred_err = float(pred_err)
+
+        report_progress(4, 5, "flying to the sensor")
+        loiter_seq = loiter_item_index(plan.mission, sensor_lat, sensor_lon)
+        timeout_v = capture_timeout_s if capture_timeout_s is not None else max(60.0, 3.0 * plan.expected_time_s)
+        turns_v = (float(turns) * 2 * math.pi * plan.circle_radius_m / max(plan.groundspeed_ms, 1.0) * 1.1
+                   if until == "turns" else 0.0)
+        captured = False
+        capture_t = None
+        held_since = None
+        t_follow = time.monotonic()
+        wall_limit = (timeout_v + turns_v) / max(state.clock_rate, 1e-3) + 10.0
+        last_seen = time.monotonic()
+        while time.monotonic() - t_follow < wall_limit:
+            link.recv(0.1)
+            batch = take_fresh()
+            if batch:
+                last_seen = time.monotonic()
+            elif time.monotonic() - last_seen > 10.0:
+                from .link.errors import LinkLost
+                raise LinkLost("lost link: no position from the vehicle for 10 s while it flies the new mission "
+                               "(the mission itself was uploaded and verified)")
+            done = False
+            for s in batch:
+                if captured:
+                    if s.time_s - (start_vehicle + capture_t) >= turns_v:
+                        done = True
+                    continue
+                if s.time_s - start_vehicle > timeout_v:
+                    done = True
+                    break
+                seq = s.mission_seq if s.mission_seq is not None else -1
+                if progress is not None:
+                    progress(min(max(seq, 0), loiter_seq), loiter_seq, f"flying item {max(seq, 0)}")
+                if seq >= loiter_seq and on_circle(s, sensor_lat, sensor_lon, plan.circle_radius_m,
+                                                   plan.direction):
+                    held_since = s.time_s if held_since is None else held_since
+                    if s.time_s - held_since >= CAPTURE_HOLD_S:
+                        captured = True
+                        capture_t = held_since - start_vehicle
+                        if until == "capture":
+                            done = True
+                            break
+                else:
+                    held_since = None
+            if done:
+                break
+        if not captured:
+            notes.append(f"loiter not captured within {timeout_v:.0f} s of vehicle time")
+        flight_wall = time.monotonic() - t_follow
+    finally:
+        link.remove_listener(keep)
+        track_path = recorder.close() if recorder is not None else None
+
+    report = None
+    if check:
+        try:
+            from .check import Track, check_track
+        except ImportError:
+            notes.append("checker not installed: track not checked")
+        else:
+            try:
+                track = Track.from_messages(positions, source=str(track_path) if track_path else "live")
+                report = check_track(plan, track, start_time_s=start_vehicle)
+            except InputError as exc:
+                notes.append(f"track not checked: {exc}")
+    report_progress(5, 5, "done")
+    return FlyResult(plan=plan, upload=up, state=state, predicted=predicted, latency=latency,
+                     actual_latency_s=actual_latency, prediction_error_m=pred_err,
+                     mission_start_vehicle_s=start_vehicle, captured=captured, capture_vehicle_s=capture_t,
+                     flight_wall_s=flight_wall, track_path=track_path, report=report, replans=replans,
+                     notes=tuple(notes) + tuple(up.notes))
+
+
+__all__ = ["AircraftState", "FlyResult", "LatencyEstimate", "PredictedPose", "estimate_latency",
+           "fly_to_sensor", "loiter_item_index", "measure_state", "mission_round_trip", "on_circle",
+           "predict_pose"]

@@ -1,0 +1,128 @@
+"""Tracks recorded from the embedded simulator: planned flights pass the check, broken ones fail it."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from loiterpath.check import Track, check_track, read_track
+from loiterpath.geo import LocalFrame
+
+sim_vehicle = pytest.importorskip("loiterpath.sim.vehicle")
+planner = pytest.importorskip("loiterpath.mission.planner")
+
+HOME = (-35.363262, 149.165237, 584.0)
+FRAME = LocalFrame(HOME[0], HOME[1])
+AUTO = 10
+ROUTES = [  # sensor east, north of the start (m), start compass heading (deg), circle radius (m)
+    (800.0, 1500.0, 0.0, 150.0),
+    (-1200.0, 300.0, 90.0, 120.0),
+    (300.0, -900.0, 270.0, 200.0),
+]
+
+
+def _plan(sx, sy, hdg, radius, direction="either"):
+    slat, slon = FRAME.to_geodetic(0.0, 0.0)
+    glat, glon = FRAME.to_geodetic(sx, sy)
+    return planner.make_plan(start_lat=float(slat), start_lon=float(slon), start_alt_m=100.0, heading_deg=hdg,
+                             sensor_lat=float(glat), sensor_lon=float(glon), radius_m=radius, loiter_alt_m=100.0,
+                             airspeed_ms=22.0, bank_limit_deg=45.0, home=HOME, turns=2, direction=direction)
+
+
+def _vehicle(plan, mission=None):
+    v = sim_vehicle.SimVehicle(*HOME, airborne=(plan.start_lat, plan.start_lon, plan.start_alt_m,
+                                                plan.start_heading_deg))
+    v.load_mission(list((mission or plan.mission).items))
+    v.set_mode(AUTO)
+    return v
+
+
+def _at_sensor(plan, item) -> bool:
+    """A loiter item on the target circle (not one of the arcs of the route)."""
+    x, y = LocalFrame(plan.origin_lat, plan.origin_lon).to_local(item.lat_deg, item.lon_deg)
+    return item.command in (17, 18, 19) and math.hypot(x, y) < 1.0
+
+
+def _duration(plan):
+    return plan.expected_time_s * 1.5 + 2.5 * 2 * math.pi * plan.circle_radius_m / plan.groundspeed_ms
+
+
+def _fly(v, until_s, dt=0.1) -> Track:
+    rows = []
+    while v.time_s < until_s:
+        v.step(dt)
+        s = v.state()
+        rows.append((s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
+                     s.groundspeed_ms, s.alt_amsl_m))
+    a = np.asarray(rows)
+    return Track(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6], source="embedded simulator")
+
+
+@pytest.mark.parametrize("route", ROUTES)
+def test_planned_flight_passes(route):
+    plan = _plan(*route)
+    rep = check_track(plan, _fly(_vehicle(plan), _duration(plan)))
+    assert rep.passed, rep.summary_text()
+    lo = rep.metrics.loiter
+    assert lo.direction == plan.direction
+    assert abs(lo.radius_error_m) < 0.05 * plan.circle_radius_m
+    # the reference: a stable loiter within 1.1-1.5 x (up to 2 x) the ideal time
+    assert 0.8 < lo.time_ratio < 2.0
+
+
+def test_loiter_flown_the_wrong_way_fails():
+    plan = _plan(*ROUTES[0])
+    items = list(plan.mission.items)
+    flipped = [replace(it, param3=-it.param3) if _at_sensor(plan, it) else it for it in items]
+    mission = replace(plan.mission, items=tuple(flipped))
+    rep = check_track(plan, _fly(_vehicle(plan, mission), _duration(plan)))
+    assert not rep.passed
+    assert rep.verdict("direction").status == "fail"
+    assert rep.metrics.loiter.direction != plan.direction
+
+
+def test_loiter_model_mismatch_shows_in_the_radius():
+    # command the radius the plan wants to *fly* (ignoring the loiter model): ArduPlane flies wider
+    plan = _plan(*ROUTES[1])
+    items = list(plan.mission.items)
+    naive = [replace(it, param3=math.copysign(round(plan.circle_radius_m), it.param3))
+             if _at_sensor(plan, it) else it for it in items]
+    rep = check_track(plan, _fly(_vehicle(plan, replace(plan.mission, items=tuple(naive))), _duration(plan)))
+    lo = rep.metrics.loiter
+    assert lo.radius_mean_m is not None and lo.radius_mean_m > plan.circle_radius_m + 5.0
+
+
+def test_flight_recorded_over_mavlink_passes(tmp_path):
+    """The whole loop: mission uploaded over MAVLink, flown in AUTO, telemetry recorded to a .tlog,
+    read back and checked. A low speed-up keeps the straight flight before AUTO short (the vehicle
+    starts airborne at the plan's start pose and flies on while the mission uploads)."""
+    sim = pytest.importorskip("loiterpath.sim")
+    link_mod = pytest.importorskip("loiterpath.link")
+    from loiterpath.link.telemetry import TlogRecorder
+    from loiterpath.link.vehicle import request_telemetry, set_mode
+
+    plan = _plan(*ROUTES[2])
+    path = tmp_path / "flight.tlog"
+    until = plan.expected_time_s * 1.3 + 1.5 * 2 * math.pi * plan.circle_radius_m / plan.groundspeed_ms
+    with sim.start_simulator(home=HOME, speedup=6.0, airborne=(plan.start_lat, plan.start_lon, plan.start_alt_m,
+                                                               plan.start_heading_deg)) as handle:
+        link = link_mod.connect(handle.connection_string, timeout_s=10.0)
+        try:
+            with TlogRecorder(link, path):
+                link_mod.upload(link, plan.mission)
+                set_mode(link, "AUTO")
+                request_telemetry(link, 10.0)
+                deadline = time.monotonic() + until / 6.0 + 30.0
+                while handle.sim_time_s < until and time.monotonic() < deadline:
+                    link.recv(0.2)
+        finally:
+            link.close()
+    track = read_track(path)
+    rep = check_track(plan, track)
+    assert len(track) > 200
+    assert rep.passed, rep.summary_text()
+    assert rep.metrics.loiter.direction == plan.direction

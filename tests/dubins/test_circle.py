@@ -1,0 +1,273 @@
+"""The analytic solver to a circle: the paper's cases A-D, hand-checkable cases of every regime,
+arrival geometry, scalar == batch, input errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from loiterpath.dubins import BatchPaths, DubinsPath, shortest_path_to_circle, shortest_paths_to_circle
+from reference import brute_force_to_circle
+
+TAU = 2.0 * math.pi
+CCC = {"RLR", "LRL"}
+CSC = {"RSR", "RSL", "LSR", "LSL"}
+FAMILY = CCC | CSC | {"SR", "SL", "RL", "LR", "R", "L", ""}
+
+
+def arrival_error(path: DubinsPath, center, radius):
+    """(|distance to centre - r| in m, heading error in rad vs the tangent of path.direction)."""
+    x, y, th = path.end
+    dx, dy = x - center[0], y - center[1]
+    tangent = math.atan2(dy, dx) + (math.pi / 2 if path.direction == "ccw" else -math.pi / 2)
+    return abs(math.hypot(dx, dy) - radius), abs(math.remainder(th - tangent, TAU))
+
+
+def random_problems(n: int, seed: int):
+    """Problems of every regime (rho/r from 0.05 to 4; start inside, on and outside the circle)."""
+    rng = np.random.default_rng(seed)
+    r = rng.choice([1.0, 30.0, 400.0], n)
+    rho = r * rng.choice([0.1, 0.3, 0.5, 0.8, 1.0, 1.5, 3.0], n) * rng.uniform(0.9, 1.1, n)
+    rho = np.where(rng.random(n) < 0.15, r, rho)
+    d = r * np.where(rng.random(n) < 0.2, 1.0, rng.uniform(0.0, 6.0, n))
+    a = rng.uniform(0.0, TAU, n)
+    centers = rng.uniform(-1e5, 1e5, (n, 2)) * (rng.random((n, 1)) < 0.5)
+    starts = np.column_stack([centers[:, 0] + d * np.cos(a), centers[:, 1] + d * np.sin(a),
+                              rng.uniform(-7.0, 7.0, n)])
+    return starts, centers, r, rho
+
+
+# ------------------------------------------------------------------------------ paper cases
+
+
+def test_case_a_ccc_both_directions():
+    # rho = r = 1, start (-0.2, -0.5, pi/2): both directions are CCC paths.
+    start = (-0.2, -0.5, math.pi / 2)
+    for direction in ("cw", "ccw"):
+        p = shortest_path_to_circle(start, (0, 0), 1.0, 1.0, direction)
+        assert p.word in CCC, (direction, p.word)
+        assert p.direction == direction
+        b = brute_force_to_circle(start, (0, 0), 1.0, 1.0, direction)
+        assert p.length == pytest.approx(b, rel=1e-9)
+        (x1, y1, _), (x2, y2, _) = p.junctions[1], p.junctions[2]
+        assert abs(x1 * y2 - y1 * x2) < 1e-12  # junctions collinear with the centre
+
+
+def test_case_b_csc_tie_between_directions():
+    # rho = r = 1, start (-5, 0, 3pi/2): CSC; the mirror about the x axis makes cw and ccw equal.
+    start = (-5.0, 0.0, 1.5 * math.pi)
+    expected = (math.pi / 2 + math.asin(0.25)) + (math.sqrt(15) - math.sqrt(3)) + math.pi / 3
+    cw = shortest_path_to_circle(start, (0, 0), 1.0, 1.0, "cw")
+    ccw = shortest_path_to_circle(start, (0, 0), 1.0, 1.0, "ccw")
+    assert (cw.word, ccw.word) == ("LSL", "LSR")
+    assert cw.length == pytest.approx(expected, rel=1e-12)
+    assert ccw.length == pytest.approx(expected, rel=1e-12)
+    for p in (cw, ccw):
+        x, y, th = p.junctions[1]
+        assert abs(-x * math.sin(th) + y * math.cos(th)) < 1e-12  # straight aims at the centre
+    assert shortest_path_to_circle(start, (0, 0), 1.0, 1.0).length == pytest.approx(expected, rel=1e-12)
+
+
+def test_case_c_internal_tangency():
+    # r = 2, rho = 0.5 (< r/2), start (-0.5, 0, pi/2): the last arc is inside the circle.
+    start = (-0.5, 0.0, math.pi / 2)
+    expected = math.pi / 6 + (math.sqrt(2) - math.sqrt(0.75)) + 0.5 * (math.pi - math.acos(1 / 3))
+    lsl = shortest_path_to_circle(start, (0, 0), 2.0, 0.5, "ccw")
+    lsr = shortest_path_to_circle(start, (0, 0), 2.0, 0.5, "cw")
+    assert (lsl.word, lsr.word) == ("LSL", "LSR")
+    assert lsl.length == pytest.approx(expected, rel=1e-12)
+    assert lsr.length == pytest.approx(expected, rel=1e-12)
+    # internal: the last arc's centre is r - rho from the circle's centre
+    cx, cy = lsl.arc_centers()[-1]
+    assert math.hypot(cx, cy) == pytest.approx(1.5, rel=1e-12)
+
+
+def test_case_d_isolated_single_arc():
+    # rho = 2, r = 1: the start's right turn circle touches the target: one right arc of length pi.
+    d = math.radians
+    start = (math.cos(d(269.5)) + 2 * math.cos(d(179.5)), math.sin(d(269.5)) + 2 * math.sin(d(179.5)), d(89.5))
+    p = shortest_path_to_circle(start, (0, 0), 1.0, 2.0, "cw")
+    assert p.word == "R"
+    assert p.length == pytest.approx(math.pi, rel=1e-12)
+    off, dth = arrival_error(p, (0, 0), 1.0)
+    assert off < 1e-12 and dth < 1e-12
+    assert shortest_path_to_circle(start, (0, 0), 1.0, 2.0, "either").word == "R"
+    # the same far away from the origin
+    c = (81234.5, -43210.25)
+    q = shortest_path_to_circle((start[0] + c[0], start[1] + c[1], start[2]), c, 1.0, 2.0, "cw")
+    assert q.word == "R" and q.length == pytest.approx(math.pi, rel=1e-9)
+
+
+# ------------------------------------------------------------------------- hand-checked regimes
+
+
+def test_straight_at_the_centre_then_external_arc():
+    # Heading straight at the centre from 10 m: S then the arc tangent to the line and the circle.
+    p = shortest_path_to_circle((-10.0, 0.0, 0.0), (0, 0), 1.0, 1.0, "ccw")
+    assert p.word == "SR"
+    assert p.length == pytest.approx(10 - math.sqrt(3) + math.pi / 3, rel=1e-12)
+    q = shortest_path_to_circle((-10.0, 0.0, 0.0), (0, 0), 1.0, 1.0, "cw")
+    assert q.word == "SL" and q.length == pytest.approx(p.length, rel=1e-12)
+
+
+def test_start_at_the_centre_internal_arc():
+    # rho < r/2, start at the centre: straight out, then the internal arc (pi - acos(rho/(r-rho))).
+    p = shortest_path_to_circle((0.0, 0.0, 0.0), (0, 0), 10.0, 2.0, "ccw")
+    assert p.word == "SL"
+    assert p.length == pytest.approx(math.sqrt(60) + 2 * (math.pi - math.acos(0.25)), rel=1e-12)
+
+
+def test_half_circle_onto_the_circle():
+    # rho = r = 1: the left circle of (3, 0, north) touches the target at (1, 0) heading south (cw).
+    p = shortest_path_to_circle((3.0, 0.0, math.pi / 2), (0, 0), 1.0, 1.0, "cw")
+    assert p.word == "L" and p.length == pytest.approx(math.pi, rel=1e-12)
+    assert p.end[0] == pytest.approx(1.0) and abs(p.end[1]) < 1e-12
+
+
+def test_already_on_the_circle():
+    p = shortest_path_to_circle((1.0, 0.0, math.pi / 2), (0, 0), 1.0, 0.3, "ccw")
+    assert p.word == "" and p.length == 0.0 and p.direction == "ccw"
+    assert shortest_path_to_circle((0.0, -5.0, 2 * math.pi), (0, 0), 5.0, 9.0, "either").word == ""
+    q = shortest_path_to_circle((1.0, 0.0, math.pi / 2), (0, 0), 1.0, 0.3, "cw")
+    assert q.length > 0 and q.direction == "cw"
+
+
+def test_no_spurious_full_loop():
+    # the start already points along the line through the centre: no 2*pi first arc
+    for k in (1.0, 1e3):
+        p = shortest_path_to_circle((k * 3.0, k * 4.0, math.atan2(-4.0, -3.0)), (0, 0), k * 1.0, k * 0.5, "ccw")
+        assert p.word == "SR"
+        assert p.length == pytest.approx(k * (5 - math.sqrt(1.5**2 - 0.25) + 0.5 * math.acos(0.5 / 1.5)), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "start,r,rho,direction",
+    [
+        ((0.5, 0.2, 1.0), 1.0, 2.5, "cw"),  # rho > r, inside
+        ((2.5, -1.0, 3.0), 1.0, 2.5, "ccw"),  # rho > r, outside
+        ((0.0, 1.0, 0.0), 1.0, 1.0, "ccw"),  # rho = r, on, tangent but wrong way round
+        ((0.3, 0.1, -2.0), 1.0, 0.7, "either"),  # rho < r, inside
+        ((0.0, -1.0, 0.4), 1.0, 0.7, "cw"),  # rho < r, on
+        ((4.0, 3.0, 2.0), 1.0, 0.2, "ccw"),  # rho < r/2, outside
+        ((0.1, -0.6, 1.0), 1.0, 0.2, "cw"),  # rho < r/2, inside
+    ],
+)
+def test_regimes_against_brute_force(start, r, rho, direction):
+    p = shortest_path_to_circle(start, (0.0, 0.0), r, rho, direction)
+    b = brute_force_to_circle(start, (0.0, 0.0), r, rho, direction)
+    assert p.length == pytest.approx(b, rel=1e-9, abs=1e-12)
+    assert p.word in FAMILY
+
+
+# -------------------------------------------------------------------------- arrival, structure
+
+
+def test_random_paths_end_tangent_on_the_circle():
+    starts, centers, r, rho = random_problems(600, 3)
+    words = set()
+    for i in range(len(r)):
+        for direction in ("cw", "ccw", "either"):
+            p = shortest_path_to_circle(starts[i], centers[i], r[i], rho[i], direction)
+            scale = r[i] + rho[i] + math.hypot(*(starts[i, :2] - centers[i]))
+            off, dth = arrival_error(p, centers[i], r[i])
+            assert off <= 1e-9 * scale and dth <= 1e-9, (i, direction, p)
+            assert p.word in FAMILY and all(s.length > 0 for s in p.segments)
+            if direction != "either":
+                assert p.direction == direction
+            assert p.length >= abs(math.hypot(*(starts[i, :2] - centers[i])) - r[i]) * (1 - 1e-12)
+            words.add(p.word)
+    assert {"RL", "LR", "RLR", "LRL"} <= words and len(words & CSC) == 4
+
+
+def test_either_is_the_shorter_direction():
+    starts, centers, r, rho = random_problems(200, 4)
+    for i in range(len(r)):
+        args = (starts[i], centers[i], r[i], rho[i])
+        e = shortest_path_to_circle(*args, "either")
+        assert e.length == min(shortest_path_to_circle(*args, d).length for d in ("cw", "ccw"))
+
+
+# ----------------------------------------------------------------------------- scalar == batch
+
+
+@pytest.mark.parametrize("direction", ["cw", "ccw", "either"])
+def test_batch_equals_scalar_exactly(direction):
+    starts, centers, r, rho = random_problems(500, 5)
+    b = shortest_paths_to_circle(starts, centers, r, rho, direction)
+    assert isinstance(b, BatchPaths) and len(b) == 500
+    assert b.length.shape == (500,) and b.segment_lengths.shape == (500, 3)
+    for i in range(500):
+        p = shortest_path_to_circle(starts[i], centers[i], r[i], rho[i], direction)
+        assert b.word[i] == p.word and b.direction[i] == p.direction
+        segs = [s.length for s in p.segments]
+        assert list(b.segment_lengths[i, : len(segs)]) == segs  # bit for bit
+        assert not np.any(b.segment_lengths[i, len(segs):])
+        assert b.path(i) == p
+        assert b.length[i] == pytest.approx(p.length, rel=1e-15)
+
+
+def test_batch_broadcasting_and_paper_cases():
+    d = math.radians
+    starts = np.array([[-0.2, -0.5, math.pi / 2], [-5.0, 0.0, 1.5 * math.pi],
+                       [math.cos(d(269.5)) + 2 * math.cos(d(179.5)), math.sin(d(269.5)) + 2 * math.sin(d(179.5)), d(89.5)]])
+    b = shortest_paths_to_circle(starts, (0.0, 0.0), [1.0, 1.0, 1.0], np.array([1.0, 1.0, 2.0]), "cw")
+    assert list(b.word) == ["LRL", "LSL", "R"]
+    assert b.length[2] == pytest.approx(math.pi, rel=1e-12)
+    assert list(b.direction) == ["cw"] * 3
+    one = shortest_paths_to_circle(starts[:1], np.zeros((1, 2)), 1.0, 1.0)
+    assert len(one) == 1 and one.path(0).word in CCC
+    empty = shortest_paths_to_circle(np.zeros((0, 3)), (0.0, 0.0), 1.0, 1.0)
+    assert len(empty) == 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        b.length = None  # type: ignore[misc]
+
+
+# --------------------------------------------------------------------------------------- errors
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(radius=0.0), "radius"),
+        (dict(radius=-1.0), "radius"),
+        (dict(radius=math.nan), "radius"),
+        (dict(turn_radius=0.0), "turn_radius"),
+        (dict(turn_radius=math.inf), "turn_radius"),
+        (dict(direction="up"), "direction"),
+        (dict(start=(1.0, 2.0)), "start"),
+        (dict(start=(1.0, math.nan, 0.0)), "start"),
+        (dict(start="abc"), "start"),
+        (dict(center=(1.0, 2.0, 3.0)), "center"),
+        (dict(center=(math.inf, 0.0)), "center"),
+    ],
+)
+def test_scalar_bad_input(kwargs, name):
+    args = dict(start=(5.0, 0.0, 0.0), center=(0.0, 0.0), radius=1.0, turn_radius=1.0, direction="cw")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        shortest_path_to_circle(**args)
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(starts=np.zeros((2, 2))), "starts"),
+        (dict(starts=np.zeros(3)), "starts"),
+        (dict(centers=np.zeros((2, 3))), "centers"),
+        (dict(centers=np.zeros((3, 2))), "centers"),
+        (dict(radii=[1.0, 0.0]), "radii"),
+        (dict(radii=np.ones((2, 1))), "radii"),
+        (dict(turn_radii=[1.0, -2.0]), "turn_radii"),
+        (dict(turn_radii=[1.0, math.nan]), "turn_radii"),
+        (dict(direction="left"), "direction"),
+    ],
+)
+def test_batch_bad_input(kwargs, name):
+    args = dict(starts=np.array([[5.0, 0.0, 0.0], [0.0, 3.0, 1.0]]), centers=(0.0, 0.0), radii=1.0,
+                turn_radii=1.0, direction="ccw")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        shortest_paths_to_circle(**args)
