@@ -25,10 +25,12 @@ the new mission becomes active after::
 where ``t_plan`` is the measured time of a first planning pass, ``rtt`` the measured median round
 trip and ``n`` the item count of that first plan. The caller may instead pass ``latency_s`` (for
 instance the previous run's measured ``FlyResult.actual_latency_s``). The vehicle-time horizon is
-``T * clock_rate``. The pose is dead-reckoned over that horizon along a constant-curvature arc: the
+``T * clock_rate``, plus ``lead_m / groundspeed`` (default 15 m): the plan deliberately starts that
+far ahead so that latency jitter leaves the aircraft just before the path's start, never past it (a
+path whose first arc begins behind the aircraft can be flown as a full extra circle). The pose is dead-reckoned over that horizon along a constant-curvature arc: the
 measured ground speed and course rate held constant (straight when the course rate is below
-0.5 deg/s). If the real upload runs so late that the aircraft is more than ``replan_m`` further along
-than predicted (packet loss, a slow radio), the flow plans and uploads again from a new prediction
+0.5 deg/s). If the real upload runs so late that the aircraft is more than ``replan_m`` (default 0.8 x
+``lead_m``) further along than predicted (packet loss, a slow radio), the flow plans and uploads again from a new prediction
 (at most ``max_replans`` times) rather than start a path the aircraft has already passed.
 """
 
@@ -103,9 +105,10 @@ class FlyResult:
 
     ``captured`` is True only when the loiter was seen captured; ``report`` is the checker's report
     (None when the checker is not installed or ``check=False``); ``actual_latency_s`` is the measured
-    time from the state sample to the confirmed mode switch (feed it to the next run's
-    ``latency_s``); ``prediction_error_m`` the distance between the predicted start and the aircraft's
-    dead-reckoned position at the switch.
+    time from the state sample to the moment the vehicle acted on the switch (feed it to the next
+    run's ``latency_s``); ``prediction_error_m`` the distance between the latency model's pose (without
+    the lead) and the aircraft's position at that moment; ``predicted`` is the plan's start (with the
+    lead).
     """
 
     plan: Any
@@ -238,7 +241,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                   progress: Optional[ProgressCallback] = None, record_tlog: Optional[str | Path] = None,
                   check: bool = True, until: str = "turns", capture_timeout_s: Optional[float] = None,
                   latency_s: Optional[float] = None, max_replans: int = 1, replan_m: Optional[float] = None,
-                  state_window_s: float = 1.0, telemetry_hz: float = 10.0,
+                  state_window_s: float = 1.0, telemetry_hz: float = 10.0, lead_m: float = 15.0,
                   upload_timeout_s: float = 1.5, retries: int = 5, plan_options: Optional[dict] = None) -> FlyResult:
     """Plan from the predicted pose, upload + verify, start, follow until captured; see the module doc.
 
@@ -346,17 +349,26 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         if params.l1_damping is not None:
             plan_kw.setdefault("l1_damping", params.l1_damping)
 
+        if not (math.isfinite(lead_m) and lead_m >= 0):
+            raise InputError(f"lead_m must be >= 0 m, got {lead_m!r}")
+
         def plan_from(st: AircraftState, horizon_wall_s: float):
+            lead_s = lead_m / st.groundspeed_ms if st.groundspeed_ms > 1.0 else 0.0
             pose = predict_pose(st.lat_deg, st.lon_deg, st.alt_rel_m, st.course_deg, st.groundspeed_ms,
-                                st.turn_rate_dps, horizon_wall_s * st.clock_rate)
+                                st.turn_rate_dps, horizon_wall_s * st.clock_rate + lead_s)
             plan = make_plan(start_lat=pose.lat_deg, start_lon=pose.lon_deg, start_alt_m=pose.alt_rel_m,
                              heading_deg=pose.heading_deg, **plan_kw)
             return pose, plan
 
         report_progress(1, 5, "planning from the predicted pose")
-        (_, draft), t_plan = _timed(plan_from, state, 0.0)  # measures planning time and item count
+        (_, draft), _ = _timed(plan_from, state, 0.0)  # warms the planner's caches
+        # a second pass from another pose (no cache hit) measures planning time and the item count
+        (_, draft), t_plan = _timed(plan_from, state, 0.5 / max(state.clock_rate, 1e-3))
         replans = 0
         while True:
+            for _ in range(100000):  # read what is queued so the state is the newest one
+                if link.recv(0.0) is None:
+                    break
             obs.extend(take_fresh())
             window = [o for o in obs if o.received_s >= obs[-1].received_s - state_window_s]
             state = measure_state(window if len(window) >= 3 else obs[-3:])
@@ -377,7 +389,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                                  progress=progress)
             elapsed = time.monotonic() - state.received_s + latency.switch_s
             late_m = (elapsed - latency.total_s) * state.clock_rate * state.groundspeed_ms
-            limit = replan_m if replan_m is not None else max(0.5 * plan.turn_radius_m, 20.0)
+            limit = replan_m if replan_m is not None else max(0.8 * lead_m, 5.0)
             if late_m > limit and replans < max_replans:
                 replans += 1
                 notes.append(f"upload took {time.monotonic() - t_upload0:.2f} s, the aircraft {late_m:.0f} m "
@@ -390,21 +402,27 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 continue
             break
         report_progress(3, 5, "switching to the new mission")
+        t_cur = time.monotonic()
         lmission.set_current(link, 1 if plan.mission.has_home else 0)
-        set_mode(link, "AUTO")
-        t_switch = time.monotonic()
+        change = set_mode(link, "AUTO")
+        # The vehicle acts on a command about half a round trip before its ACK arrives; already in
+        # AUTO, setting the current item is what starts the new mission.
+        t_switch = (t_cur + time.monotonic()) / 2 if change.already else change.acked_s - rtt_cmd / 2
         actual_latency = t_switch - state.received_s
         start_vehicle = state.time_s + actual_latency * state.clock_rate
-        after_switch = next_sample(t_switch)
+        after_switch = next_sample(change.confirmed_s)
         pred_err = None
         if after_switch is not None:
-            # where the aircraft was when the new mission became active, from the first sample after
+            # where the model put the aircraft at activation (without the lead) against where it was,
+            # back-propagated from the first sample after the switch
+            model = predict_pose(state.lat_deg, state.lon_deg, state.alt_rel_m, state.course_deg,
+                                 state.groundspeed_ms, state.turn_rate_dps, latency.total_s * state.clock_rate)
             back = max(after_switch.time_s - start_vehicle, 0.0)
             lon_b, lat_b, _ = WGS84.fwd(after_switch.lon_deg, after_switch.lat_deg,
                                         (after_switch.course_deg + 180.0) % 360.0,
                                         back * after_switch.groundspeed_ms)
-            _, _, pred_err = WGS84.inv(predicted.lon_deg, predicted.lat_deg, lon_b, lat_b)
-            pred_err = float(pred_err)
+            _, _, d = WGS84.inv(model.lon_deg, model.lat_deg, lon_b, lat_b)
+            pred_err = float(d)
 
         report_progress(4, 5, "flying to the sensor")
         loiter_seq = loiter_item_index(plan.mission, sensor_lat, sensor_lon)

@@ -23,7 +23,7 @@ import math
 import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
 
@@ -31,6 +31,10 @@ from ..atomic import write_text_atomic
 from ..errors import InputError, OperationError
 from ..geo import LocalFrame
 from .track import FlightLog, Track
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..mission.loiter_model import LoiterModel
+    from ..mission.plan import Plan
 
 CENTRE_MERGE_M = 5.0
 #: Largest radial drift (m/s, over one window) of a steady loiter.
@@ -78,7 +82,7 @@ class Calibration:
     value the autopilot can store).
     """
 
-    model: object
+    model: "LoiterModel"
     samples: tuple[LoiterSample, ...]
     residuals_m: tuple[float, ...]
     method: str
@@ -222,9 +226,11 @@ def find_loiters(track: Track, centre_lat: float, centre_lon: float, radius_hint
         if merged and abs(d["radius_m"] - merged[-1]["radius_m"]) <= max(3.0, 0.04 * merged[-1]["radius_m"]):
             p = merged[-1]
             n = p["n"] + d["n"]
-            p["std_m"] = math.sqrt((p["n"] * (p["std_m"] ** 2 + p["radius_m"] ** 2) + d["n"] * (d["std_m"] ** 2 + d["radius_m"] ** 2)) / n
-                                   - ((p["n"] * p["radius_m"] + d["n"] * d["radius_m"]) / n) ** 2)
-            p["radius_m"] = (p["n"] * p["radius_m"] + d["n"] * d["radius_m"]) / n
+            # pooled mean and standard deviation of the two runs
+            second = (p["n"] * (p["std_m"] ** 2 + p["radius_m"] ** 2) + d["n"] * (d["std_m"] ** 2 + d["radius_m"] ** 2)) / n
+            mean = (p["n"] * p["radius_m"] + d["n"] * d["radius_m"]) / n
+            p["std_m"] = math.sqrt(max(second - mean * mean, 0.0))
+            p["radius_m"] = mean
             p["turns"] += d["turns"]
             p["t0"], p["t1"] = min(p["t0"], d["t0"]), max(p["t1"], d["t1"])
             for k in ("alt_m", "alt_amsl_m"):
@@ -254,8 +260,9 @@ def targets_from_log(log: FlightLog) -> list[LoiterTarget]:
     return [LoiterTarget(a, b, tuple(sorted(s)), "mission items in the log") for a, b, s in groups]
 
 
-def calibrate(tracks: Sequence[Track], targets: Sequence[LoiterTarget], *, plan=None, home_alt_amsl_m: Optional[float] = None,
-              use_eas2tas: bool = True, prior=None) -> Calibration:
+def calibrate(tracks: Sequence[Track], targets: Sequence[LoiterTarget], *, plan: Optional["Plan"] = None,
+              home_alt_amsl_m: Optional[float] = None,
+              use_eas2tas: bool = True, prior: Optional["LoiterModel"] = None) -> Calibration:
     """Fit a :class:`~loiterpath.mission.loiter_model.LoiterModel` from loiters in ``tracks``.
 
     ``targets``: where and at which commanded radii the vehicle loitered. ``plan`` (optional) adds

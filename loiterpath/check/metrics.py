@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geo import LocalFrame, compass_to_math
+from ..mission.plan import Plan
 from .geometry import TWO_PI, distance_to_path, polar, tangent_heading, wrap_pi
 from .track import Track
 from .verdict import Thresholds
@@ -229,7 +230,7 @@ def _derived_course(t: np.ndarray, x: np.ndarray, y: np.ndarray, dt_med: float) 
     return course, gs
 
 
-def _alt_profile(plan, frame: LocalFrame) -> tuple[np.ndarray, np.ndarray]:
+def _alt_profile(plan: Plan, frame: LocalFrame) -> tuple[np.ndarray, np.ndarray]:
     """Planned altitude (m above home) against arc length (m) along the path."""
     s_pts = [0.0]
     a_pts = [float(plan.start_alt_m)]
@@ -253,7 +254,7 @@ def _stats(e: np.ndarray) -> tuple[float, float, float]:
     return float(np.mean(e)), float(np.sqrt(np.mean(e * e))), float(e[i])
 
 
-def compute_metrics(plan, track: Track, limits: Thresholds, start_time_s: Optional[float] = None) -> Metrics:
+def compute_metrics(plan: Plan, track: Track, limits: Thresholds, start_time_s: Optional[float] = None) -> Metrics:
     """Measure ``track`` against ``plan`` with resolved ``limits`` (see :meth:`Thresholds.resolve`).
 
     ``start_time_s`` (track clock) fixes the mission start; by default it is found from the plan's

@@ -16,7 +16,10 @@ import numpy as np
 from ..atomic import write_bytes_atomic
 from ..errors import InputError
 from ..geo import LocalFrame
+from ..mission.plan import Plan
 from .metrics import PHASE_BEFORE, PHASE_LOITER, PHASE_TRANSIT
+from .report import Report
+from .track import Track
 
 INSTALL_HINT = "plotting needs matplotlib: pip install 'loiterpath[plot]'"
 
@@ -31,7 +34,7 @@ def require_matplotlib():
     return matplotlib
 
 
-def plot_report(plan, track, report, path: str | os.PathLike, dpi: int = 110) -> Path:
+def plot_report(plan: Plan, track: Track, report: Report, path: str | os.PathLike, dpi: int = 110) -> Path:
     """Draw ``report`` (from ``check_track(plan, track)``) to a PNG at ``path``, written atomically.
 
     Shows the planned path (continuous), its waypoints, the planned circle, the mission start, the

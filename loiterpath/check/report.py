@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Optional
 
 from ..atomic import write_text_atomic
+from ..mission.plan import Plan
 from ..progress import ProgressCallback
 from .metrics import Metrics, compute_metrics
 from .track import Track
@@ -95,12 +96,15 @@ class Report:
                 f"{lo.radius_mean_m:.1f} +- {lo.radius_std_m:.1f} m (planned {lo.planned_radius_m:.1f} m), "
                 f"{lo.turns_completed:.2f} turns, altitude error RMS {lo.alt_error_rms_m:.1f} m")
         for v in self.verdicts:
-            val = v.value if isinstance(v.value, str) or v.value is None else f"{v.value:.3g}"
-            lim = v.limit if isinstance(v.limit, str) or v.limit is None else f"{v.limit:g}"
-            mark = {FAIL: "FAIL", NOT_MEASURED: " -- "}.get(v.status, "ok  ")
-            extra = f"  ({v.detail})" if v.detail and v.status != "pass" else ""
-            lines.append(f"  [{mark}] {v.name:<15} {val if val is not None else 'n/a'} {v.unit} "
-                         f"(limit {lim}){extra}".rstrip())
+            mark = {FAIL: "FAIL", NOT_MEASURED: " -- "}.get(v.status, " ok ")
+            if isinstance(v.value, str) or isinstance(v.limit, str):
+                what = f"{v.value or 'n/a'} (wanted {v.limit})"
+            else:
+                op = ">=" if ">=" in v.rule else "<="
+                val = "n/a" if v.value is None else f"{v.value:.3g} {v.unit}"
+                what = f"{val} (limit {op} {v.limit:.3g} {v.unit})"
+            extra = f": {v.detail}" if v.detail and v.status != "pass" else ""
+            lines.append(f"  [{mark}] {v.name:<15} {what}{extra}")
         for prob in dq.problems:
             lines.append(f"  note: {prob}")
         for note in dq.reader_notes:
@@ -108,7 +112,7 @@ class Report:
         return "\n".join(lines)
 
 
-def _plan_summary(plan) -> dict:
+def _plan_summary(plan: Plan) -> dict:
     return {
         "origin": [plan.origin_lat, plan.origin_lon],
         "word": plan.path.word,
@@ -124,7 +128,7 @@ def _plan_summary(plan) -> dict:
     }
 
 
-def check_track(plan, track: Track, thresholds: Optional[Thresholds] = None,
+def check_track(plan: Plan, track: Track, thresholds: Optional[Thresholds] = None,
                 progress: Optional[ProgressCallback] = None, start_time_s: Optional[float] = None) -> Report:
     """Measure ``track`` against ``plan`` (a :class:`~loiterpath.mission.plan.Plan`) and judge it.
 

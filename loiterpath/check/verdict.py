@@ -30,9 +30,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from ..errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..mission.plan import Plan
+    from .metrics import Metrics
 
 PASS = "pass"
 FAIL = "fail"
@@ -71,7 +75,7 @@ class Thresholds:
                 raise InputError(f"threshold {f.name} must be finite and >= 0, got {v!r}")
             object.__setattr__(self, f.name, fv)
 
-    def resolve(self, plan) -> "Thresholds":
+    def resolve(self, plan: "Plan") -> "Thresholds":
         """A copy with every ``None`` replaced by its plan-scaled default."""
         rho = float(plan.turn_radius_m)
         R = float(plan.circle_radius_m)
@@ -124,13 +128,14 @@ class Verdict:
 def _cmp(name: str, value: Optional[float], limit: float, unit: str, op: str, what: str,
          missing: str = "") -> Verdict:
     if value is None or not math.isfinite(value):
-        return Verdict(name, NOT_MEASURED, None, limit, unit, f"{what} {op} {limit:g} {unit}", missing)
+        return Verdict(name, NOT_MEASURED, None, limit, unit, f"{what} {op} {limit:.3g} {unit}", missing)
     ok = value <= limit if op == "<=" else value >= limit
-    detail = "" if ok else f"{what} {value:.3g} {unit} is {'above' if op == '<=' else 'below'} {limit:g} {unit}"
-    return Verdict(name, PASS if ok else FAIL, float(value), float(limit), unit, f"{what} {op} {limit:g} {unit}", detail)
+    detail = "" if ok else f"{what} {value:.3g} {unit} is {'above' if op == '<=' else 'below'} {limit:.3g} {unit}"
+    return Verdict(name, PASS if ok else FAIL, float(value), float(limit), unit, f"{what} {op} {limit:.3g} {unit}",
+                   detail)
 
 
-def judge(metrics, limits: Thresholds, planned_direction: str) -> tuple[Verdict, ...]:
+def judge(metrics: "Metrics", limits: Thresholds, planned_direction: str) -> tuple[Verdict, ...]:
     """One :class:`Verdict` per criterion from :class:`~loiterpath.check.metrics.Metrics` and resolved limits.
 
     A criterion whose data is absent is "not measured"; the overall check fails only on "fail", and

@@ -102,14 +102,17 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give --wind-from and --wind-speed together")
     wind = (0.0, 0.0) if args.wind_from is None else wind_from(args.wind_from, args.wind_speed)
     model = LoiterModel.load(args.loiter_model) if args.loiter_model else None
-    plan = make_plan(
-        start_lat=args.start[0], start_lon=args.start[1], start_alt_m=args.start[2],
-        heading_deg=args.heading, sensor_lat=args.sensor[0], sensor_lon=args.sensor[1],
-        radius_m=args.radius, loiter_alt_m=args.alt, turn_radius_m=args.turn_radius,
-        airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, wind_ms=wind,
-        direction=args.direction, turns=args.turns, after=args.after, autopilot=args.autopilot,
-        encoding=args.encoding, loiter_model=model, l1_period_s=args.l1_period, home=args.home,
-    )
+    try:
+        plan = make_plan(
+            start_lat=args.start[0], start_lon=args.start[1], start_alt_m=args.start[2],
+            heading_deg=args.heading, sensor_lat=args.sensor[0], sensor_lon=args.sensor[1],
+            radius_m=args.radius, loiter_alt_m=args.alt, turn_radius_m=args.turn_radius,
+            airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, wind_ms=wind,
+            direction=args.direction, turns=args.turns, after=args.after, autopilot=args.autopilot,
+            encoding=args.encoding, loiter_model=model, l1_period_s=args.l1_period, home=args.home,
+        )
+    except InputError as exc:
+        raise InputError(_cli_names(str(exc))) from None
     written = []
     for path in outputs:
         try:
@@ -120,6 +123,23 @@ def run(args: argparse.Namespace) -> int:
         written.append(path)
     print(summary(plan, written))
     return 0
+
+
+#: make_plan argument names -> the options a CLI user typed
+_OPTION_OF = {
+    "turn_radius_m": "--turn-radius", "radius_m": "--radius", "loiter_alt_m": "--alt",
+    "start_alt_m": "--from", "start_lat": "--from", "start_lon": "--from", "heading_deg": "--heading",
+    "sensor_lat": "--sensor", "sensor_lon": "--sensor", "airspeed_ms": "--airspeed",
+    "bank_limit_deg": "--bank-limit", "wind_ms": "--wind-speed", "turns": "--turns",
+    "l1_period_s": "--l1-period", "home": "--home", "encoding": "--encoding",
+}
+_NAME_RE = re.compile(r"\b(" + "|".join(sorted(_OPTION_OF, key=len, reverse=True)) + r")\b")
+
+
+def _cli_names(message: str) -> str:
+    """Rewrite library argument names in ``message`` as the CLI options."""
+    out = _NAME_RE.sub(lambda m: _OPTION_OF[m.group(1)], message)
+    return re.sub(r"(--[a-z-]+), \1\b", r"\1", out)
 
 
 def summary(plan, written=()) -> str:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import hashlib
 import math
 import sys
 import time
@@ -53,17 +52,13 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
 
 
 def signing_key(text: Optional[str]) -> Optional[bytes]:
-    """64 hex digits -> those 32 bytes; any other text -> SHA-256 of it (MAVProxy's passphrase rule)."""
+    """64 hex digits -> those 32 bytes; any other text -> SHA-256 of it (MAVProxy's passphrase rule,
+    the same as ``loiterpath.link``'s)."""
     if text is None:
         return None
-    if not text:
-        raise InputError("--signing-key must not be empty")
-    try:
-        if len(text) == 64:
-            return bytes.fromhex(text)
-    except ValueError:
-        pass
-    return hashlib.sha256(text.encode("utf-8")).digest()
+    from ..link.connection import signing_key_bytes
+
+    return signing_key_bytes(text)
 
 
 def wind_vector(from_deg: float, speed_ms: float) -> tuple[float, float]:

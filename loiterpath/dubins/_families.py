@@ -73,10 +73,28 @@ SCALAR = _ScalarOps()
 VECTOR = _VectorOps()
 
 
+def _take(ok, arrays):
+    """Vector mode: (indices where ``ok``, the arrays restricted to them); scalars pass through."""
+    idx = np.flatnonzero(ok)
+    return idx, [a[idx] if isinstance(a, np.ndarray) and a.ndim else a for a in arrays]
+
+
+def _put(idx, n, cands):
+    """Vector mode: scatter candidates computed on ``idx`` back to n rows (inf / 0 elsewhere)."""
+    out = []
+    for cand in cands:
+        full = [np.full(n, INF)] + [np.zeros(n) for _ in cand[1:]]
+        for arr, vals in zip(full, cand):
+            arr[idx] = vals
+        out.append(tuple(full))
+    return out
+
+
 def arc_angle(ops, s, ax, ay, bx, by):
     """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; near-0 and
     near-2*pi results are snapped to 0."""
-    a = ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by) % TWO_PI
+    a = ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by)
+    a = ops.where(a < 0.0, a + TWO_PI, a)
     return ops.where((a < ARC_SNAP) | (a > TWO_PI - ARC_SNAP), 0.0, a)
 
 
@@ -124,14 +142,20 @@ def csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol):
     return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy)
 
 
-def csc_finish(ops, ok, a, arc1, r, rho, tau, bsg, tol):
-    """Straight along the line, then the last arc tangent to the line and to the target circle.
-
-    ``tau`` = s3*sigma (-1 external, +1 internal tangency); ``bsg`` picks the last arc's tangent
-    point b = +-sqrt(k^2 - rho^2) on the line. The last arc's angle is a constant of (tau, bsg)."""
+def csc_last(ops, r, rho, tau):
+    """(K, m, g) of the last arc of a CSC path with tangency ``tau`` (-1 external, +1 internal):
+    its centre's distance K from the origin, m = sqrt(K^2 - rho^2) and g = arccos(rho / K)."""
     K = abs(r - tau * rho)
     m = ops.sqrt(ops.pos((K - rho) * (K + rho)))
-    g = ops.atan2(m, rho)  # arccos(rho / K)
+    return K, m, ops.atan2(m, rho)
+
+
+def csc_finish(ops, ok, a, arc1, rho, last, tau, bsg, tol):
+    """Straight along the line, then the last arc tangent to the line and to the target circle.
+
+    ``last`` is :func:`csc_last` for ``tau``; ``bsg`` picks the last arc's tangent point
+    b = +-m on the line. The last arc's angle is a constant of (tau, bsg)."""
+    K, m, g = last
     if tau < 0:
         ang = g if bsg < 0 else TWO_PI - g
     else:
@@ -161,6 +185,8 @@ def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
     x = (R1 * R1 + K * K - t * t) / (2.0 * R1s)
     y = ops.sqrt(ops.pos(ysq4)) / (2.0 * R1s)
     f = ops.where(k >= 0.0, sigma, -sigma)
+    if not ops.scalar:
+        idx, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho) = _take(ok, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho))
     out = []
     for sg in (1.0, -1.0):
         c2x = x * ex - sg * y * ey
@@ -169,8 +195,8 @@ def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
         ty = s1 * (c2x - c1x)
         a1 = rho * arc_angle(ops, s1, hx, hy, tx, ty)
         a2 = rho * arc_angle(ops, s2, tx, ty, -f * c2y, f * c2x)
-        out.append((ops.where(ok, a1 + a2, INF), a1, a2, 0.0))
-    return out
+        out.append((a1 + a2, a1, a2, 0.0))
+    return out if ops.scalar else _put(idx, ok.shape[0], out)
 
 
 def _stable_roots(ops, b, c, sq):
@@ -240,21 +266,37 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
         dd = ops.sqrt(ops.where(u > 0.0, u, 1.0))
         cchi = (w - v) / s4s
         schi = 2.0 * ops.sqrt(v * w) / s4s
-        for sg in (1.0, -1.0):
-            c3x = K * (cchi * ex - sg * schi * ey)
-            c3y = K * (cchi * ey + sg * schi * ex)
-            wx = c3x - c1x
-            wy = c3y - c1y
-            c2x = 0.5 * (c1x + c3x) - sg * wy * hh / dd
-            c2y = 0.5 * (c1y + c3y) + sg * wx * hh / dd
-            ax = -s1 * (c2y - c1y)
-            ay = s1 * (c2x - c1x)
-            bx = -s2 * (c3y - c2y)
-            by = s2 * (c3x - c2x)
-            a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay)
-            a2 = rho * arc_angle(ops, s2, ax, ay, bx, by)
-            a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x)
-            out.append((ops.where(okr, a1 + a2 + a3, INF), a1, a2, a3))
+        if ops.scalar:
+            if not okr:
+                out += [(INF, 0.0, 0.0, 0.0)] * 2
+                continue
+            args = (K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho)
+        else:
+            idx, args = _take(okr, (K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho))
+        part = _ccc_arcs(ops, s1, *args)
+        out += part if ops.scalar else _put(idx, okr.shape[0], part)
+    return out
+
+
+def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho):
+    """The two CCC candidates (c3 at +-chi) of one root: the collinear middle circle and arcs."""
+    s2 = -s1
+    out = []
+    for sg in (1.0, -1.0):
+        c3x = K * (cchi * ex - sg * schi * ey)
+        c3y = K * (cchi * ey + sg * schi * ex)
+        wx = c3x - c1x
+        wy = c3y - c1y
+        c2x = 0.5 * (c1x + c3x) - sg * wy * hh / dd
+        c2y = 0.5 * (c1y + c3y) + sg * wx * hh / dd
+        ax = -s1 * (c2y - c1y)
+        ay = s1 * (c2x - c1x)
+        bx = -s2 * (c3y - c2y)
+        by = s2 * (c3x - c2x)
+        a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay)
+        a2 = rho * arc_angle(ops, s2, ax, ay, bx, by)
+        a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x)
+        out.append((a1 + a2 + a3, a1, a2, a3))
     return out
 
 
@@ -313,8 +355,7 @@ def plan(sigmas: tuple[float, ...]) -> list[tuple]:
         for s1 in (1.0, -1.0):
             for asg in (1.0, -1.0):
                 for s3 in (1.0, -1.0):
-                    for bsg in (-1.0, 1.0):
-                        out.append(("csc", (s1, asg, s3, bsg), 1, (_code(s1), 3, _code(s3)), sg))
+                    out.append(("csc", (s1, asg, s3), 2, (_code(s1), 3, _code(s3)), sg))
     for sg in sigmas:
         for s1 in (1.0, -1.0):
             out.append(("ccc", (s1,), 4, (_code(s1), _code(-s1), _code(s1)), sg))
@@ -330,6 +371,9 @@ def family_needed(name: str, params: tuple, sigma: float, R1, r, rho, tol):
     if name == "ccc":
         K = abs(r - params[0] * sigma * rho)
         return abs(R1 - K) <= 4.0 * rho + tol
+    if name == "arc":
+        K = abs(r - params[0] * sigma * rho)
+        return abs(R1 - K) <= tol
     return None
 
 
@@ -347,7 +391,7 @@ def evaluate(ops, name: str, params: tuple, sigma: float, ctx: dict) -> list[tup
         return cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
     if name == "ccc":
         return ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
-    _, asg, s3, bsg = params
+    _, asg, s3 = params
     key = ("line", s1, asg)
     line = ctx.get(key)
     if line is None:
@@ -355,8 +399,13 @@ def evaluate(ops, name: str, params: tuple, sigma: float, ctx: dict) -> list[tup
         ctx[key] = line
     ok, a, arc1 = line
     if ops.scalar and not ok:
-        return [(INF, 0.0, 0.0, 0.0)]
-    return [csc_finish(ops, ok, a, arc1, r, rho, s3 * sigma, bsg, tol)]
+        return [(INF, 0.0, 0.0, 0.0)] * 2
+    tau = s3 * sigma
+    last = ctx.get(("last", tau))
+    if last is None:
+        last = csc_last(ops, r, rho, tau)
+        ctx[("last", tau)] = last
+    return [csc_finish(ops, ok, a, arc1, rho, last, tau, bsg, tol) for bsg in (-1.0, 1.0)]
 
 
 def context(ops, px, py, hx, hy, r, rho, tol) -> dict:

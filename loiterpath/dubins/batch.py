@@ -70,7 +70,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
             cands = [(np.full(n, np.inf), np.zeros(n), np.zeros(n), np.zeros(n)) for _ in range(m)]
             if idx.size:
                 sub = {key: (tuple(v[idx] for v in val) if isinstance(key, tuple) else val[idx])
-                       for key, val in ctx.items() if not (isinstance(key, tuple) and key[0] == "line")}
+                       for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
                 for full, part in zip(cands, fam.evaluate(ops, name, params, sigma, sub)):
                     for arr, vals in zip(full, part):
                         arr[idx] = vals

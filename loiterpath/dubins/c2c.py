@@ -52,6 +52,7 @@ _DOMAIN = 1e-14
 _TIE = 1e-12
 # Normalised segment lengths below this are rounding noise and are dropped from built paths.
 _TINY = 1e-11
+_EPS = float(np.finfo(float).eps)
 
 
 # --------------------------------------------------------------------------------------------
@@ -59,62 +60,73 @@ _TINY = 1e-11
 # --------------------------------------------------------------------------------------------
 
 
-def _mod_s(x: float) -> float:
-    """x modulo 2*pi in [-_SNAP, 2*pi - _SNAP): values just below 2*pi map to ~0."""
-    return x - TWO_PI * math.floor((x + _SNAP) * _INV_TWO_PI)
+def _mod_s(x: float, snap: float = _SNAP) -> float:
+    """x modulo 2*pi in [-snap, 2*pi - snap): values just below 2*pi map to ~0."""
+    return x - TWO_PI * math.floor((x + snap) * _INV_TWO_PI)
 
 
-def _words_scalar(vll, vrr, vlr, vrl, th0: float, th1: float) -> list:
+def _tolerances(magnitude: float) -> tuple[float, float]:
+    """(snap/zero tolerance, domain tolerance) for coordinates of ``magnitude`` turn radii.
+
+    Differences of coordinates this large carry rounding of ~eps * magnitude, which no exact
+    test can see through; tolerances never go below that level.
+    """
+    s = 16.0 * _EPS * magnitude
+    return max(_SNAP, s), max(_DOMAIN, s)
+
+
+def _words_scalar(vll, vrr, vlr, vrl, th0: float, th1: float, snap: float = _SNAP, dom: float = _DOMAIN) -> list:
     """(t, p, q) in units of rho for the six words (None where infeasible).
 
     ``vll`` = C_g(L) - C_s(L), ``vrr`` = C_g(R) - C_s(R), ``vlr`` = C_g(R) - C_s(L),
-    ``vrl`` = C_g(L) - C_s(R), each an (x, y) pair in units of rho.
+    ``vrl`` = C_g(L) - C_s(R), each an (x, y) pair in units of rho. ``snap``: angles within it
+    below 2*pi count as 0 and circles closer than it coincide; ``dom``: slack on |v| >= 2, <= 4.
     """
     out: list = [None] * 6
     # LSL
     vx, vy = vll
     d = math.hypot(vx, vy)
-    if d < _ZERO:
-        out[0] = (_mod_s(th1 - th0), 0.0, 0.0)
+    if d < snap:
+        out[0] = (_mod_s(th1 - th0, snap), 0.0, 0.0)
     else:
         psi = math.atan2(vy, vx)
-        out[0] = (_mod_s(psi - th0), d, _mod_s(th1 - psi))
+        out[0] = (_mod_s(psi - th0, snap), d, _mod_s(th1 - psi, snap))
     # RSR
     vx, vy = vrr
     d = math.hypot(vx, vy)
-    if d < _ZERO:
-        out[1] = (_mod_s(th0 - th1), 0.0, 0.0)
+    if d < snap:
+        out[1] = (_mod_s(th0 - th1, snap), 0.0, 0.0)
     else:
         psi = math.atan2(vy, vx)
-        out[1] = (_mod_s(th0 - psi), d, _mod_s(psi - th1))
+        out[1] = (_mod_s(th0 - psi, snap), d, _mod_s(psi - th1, snap))
     # LSR
     vx, vy = vlr
     d2 = vx * vx + vy * vy
-    if d2 >= 4.0 * (1.0 - _DOMAIN):
+    if d2 >= 4.0 * (1.0 - dom):
         p = math.sqrt(max(d2 - 4.0, 0.0))
         psi = math.atan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
-        out[2] = (_mod_s(psi - th0), p, _mod_s(psi - th1))
+        out[2] = (_mod_s(psi - th0, snap), p, _mod_s(psi - th1, snap))
     # RSL
     vx, vy = vrl
     d2 = vx * vx + vy * vy
-    if d2 >= 4.0 * (1.0 - _DOMAIN):
+    if d2 >= 4.0 * (1.0 - dom):
         p = math.sqrt(max(d2 - 4.0, 0.0))
         psi = math.atan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
-        out[3] = (_mod_s(th0 - psi), p, _mod_s(th1 - psi))
+        out[3] = (_mod_s(th0 - psi, snap), p, _mod_s(th1 - psi, snap))
     # RLR
     vx, vy = vrr
     d = math.hypot(vx, vy)
-    if d <= 4.0 * (1.0 + _DOMAIN):
+    if d <= 4.0 * (1.0 + dom):
         p = TWO_PI - 2.0 * math.asin(min(0.25 * d, 1.0))
-        t = _mod_s(th0 - math.atan2(vy, vx) + 0.5 * p)
-        out[4] = (t, _mod_s(p), _mod_s(th0 - th1 - t + p))
+        t = _mod_s(th0 - math.atan2(vy, vx) + 0.5 * p, snap)
+        out[4] = (t, _mod_s(p, snap), _mod_s(th0 - th1 - t + p, snap))
     # LRL
     vx, vy = vll
     d = math.hypot(vx, vy)
-    if d <= 4.0 * (1.0 + _DOMAIN):
+    if d <= 4.0 * (1.0 + dom):
         p = TWO_PI - 2.0 * math.asin(min(0.25 * d, 1.0))
-        t = _mod_s(math.atan2(vy, vx) - th0 + 0.5 * p)
-        out[5] = (t, _mod_s(p), _mod_s(th1 - th0 - t + p))
+        t = _mod_s(math.atan2(vy, vx) - th0 + 0.5 * p, snap)
+        out[5] = (t, _mod_s(p, snap), _mod_s(th1 - th0 - t + p, snap))
     return out
 
 
@@ -155,7 +167,8 @@ def shortest_path(start, goal, turn_radius) -> DubinsPath:
     start = _inputs.pose("start", start)
     goal = _inputs.pose("goal", goal)
     rho = _inputs.positive("turn_radius", turn_radius)
-    words = _words_scalar(*_centre_differences(start, goal, rho))
+    mag = max(abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1])) / rho
+    words = _words_scalar(*_centre_differences(start, goal, rho), *_tolerances(mag))
     totals = [math.inf if w is None else w[0] + w[1] + w[2] for w in words]
     k = _pick(totals)
     word = WORDS[k]
@@ -170,15 +183,17 @@ def shortest_path(start, goal, turn_radius) -> DubinsPath:
 # --------------------------------------------------------------------------------------------
 
 
-def _mod_v(x: np.ndarray) -> np.ndarray:
-    """Element-wise x modulo 2*pi in [-_SNAP, 2*pi - _SNAP) (in place on ``x``)."""
-    k = np.floor((x + _SNAP) * _INV_TWO_PI)
+def _mod_v(x: np.ndarray, snap=_SNAP) -> np.ndarray:
+    """Element-wise x modulo 2*pi in [-snap, 2*pi - snap) (in place on ``x``)."""
+    k = x + snap
+    k *= _INV_TWO_PI
+    np.floor(k, out=k)
     k *= TWO_PI
     x -= k
     return x
 
 
-def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool):
+def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool, snap=_SNAP, dom=_DOMAIN):
     """Totals (6, ...) in units of rho, inf where infeasible; with ``segments`` also (6, 3, ...).
 
     The centre differences are (x, y) pairs of broadcastable arrays; th0/th1 broadcast with them.
@@ -202,14 +217,14 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool):
         d = np.hypot(vx, vy)
         psi = np.arctan2(vy, vx)
         if sgn > 0:
-            t = _mod_v(psi - th0)
-            q = _mod_v(th1 - psi)
+            t = _mod_v(psi - th0, snap)
+            q = _mod_v(th1 - psi, snap)
         else:
-            t = _mod_v(th0 - psi)
-            q = _mod_v(psi - th1)
-        zero = d < _ZERO
+            t = _mod_v(th0 - psi, snap)
+            q = _mod_v(psi - th1, snap)
+        zero = d < snap
         if zero.any():  # coincident circles: a single arc
-            t = np.where(zero, _mod_v(np.broadcast_to(sgn * (th1 - th0), shape).copy()), t)
+            t = np.where(zero, _mod_v(np.broadcast_to(sgn * (th1 - th0), shape).copy(), snap), t)
             q = np.where(zero, 0.0, q)
             d = np.where(zero, 0.0, d)
         store(k, t, d, q)
@@ -217,25 +232,25 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool):
     # ---- mixed words LSR (k=2, via vlr) and RSL (k=3, via vrl)
     for k, (vx, vy), sgn in ((2, vlr, 1.0), (3, vrl, -1.0)):
         d2 = vx * vx + vy * vy
-        bad = d2 < 4.0 * (1.0 - _DOMAIN)
+        bad = d2 < 4.0 * (1.0 - dom)
         p = d2 - 4.0
         np.maximum(p, 0.0, out=p)
         np.sqrt(p, out=p)
         two = 2.0 * sgn
         psi = np.arctan2(vy * p + two * vx, vx * p - two * vy)
         if sgn > 0:
-            t = _mod_v(psi - th0)
-            q = _mod_v(psi - th1)
+            t = _mod_v(psi - th0, snap)
+            q = _mod_v(psi - th1, snap)
         else:
-            t = _mod_v(th0 - psi)
-            q = _mod_v(th1 - psi)
+            t = _mod_v(th0 - psi, snap)
+            q = _mod_v(th1 - psi, snap)
         tot = store(k, t, p, q)
         tot[bad] = np.inf
 
     # ---- CCC words RLR (k=4, via vrr) and LRL (k=5, via vll)
     for k, (vx, vy), sgn in ((4, vrr, -1.0), (5, vll, 1.0)):
         d = np.hypot(vx, vy)
-        bad = d > 4.0 * (1.0 + _DOMAIN)
+        bad = d > 4.0 * (1.0 + dom)
         h = 0.25 * d
         np.minimum(h, 1.0, out=h)
         p = np.arcsin(h, out=h)
@@ -243,12 +258,12 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool):
         p += TWO_PI
         g = np.arctan2(vy, vx)
         if sgn < 0:  # RLR
-            t = _mod_v(th0 - g + 0.5 * p)
-            q = _mod_v(th0 - th1 - t + p)
+            t = _mod_v(th0 - g + 0.5 * p, snap)
+            q = _mod_v(th0 - th1 - t + p, snap)
         else:  # LRL
-            t = _mod_v(g - th0 + 0.5 * p)
-            q = _mod_v(th1 - th0 - t + p)
-        p = _mod_v(p)
+            t = _mod_v(g - th0 + 0.5 * p, snap)
+            q = _mod_v(th1 - th0 - t + p, snap)
+        p = _mod_v(p, snap)
         tot = store(k, t, p, q)
         tot[bad] = np.inf
 
@@ -295,7 +310,10 @@ def c2c_lengths(start, goal, turn_radius) -> tuple[np.ndarray, np.ndarray, np.nd
     vrr = (ex + s1 - s0, ey - c1 + c0)
     vlr = (ex + s1 + s0, ey - c1 - c0)
     vrl = (ex - s1 - s0, ey + c1 + c0)
-    totals, segs = _words_vector(vll, vrr, vlr, vrl, th0, th1, segments=True)
+    mag = np.maximum(np.abs(s[:, :2]).max(axis=1), np.abs(g[:, :2]).max(axis=1)) / rho
+    snap = np.maximum(_SNAP, 16.0 * _EPS * mag)
+    dom = np.maximum(_DOMAIN, 16.0 * _EPS * mag)
+    totals, segs = _words_vector(vll, vrr, vlr, vrl, th0, th1, segments=True, snap=snap, dom=dom)
     best, idx = _choose(totals)
     cols = np.arange(n)
     seg = segs[idx, :, cols]  # (N, 3)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from . import _inputs
-from .c2c import _DOMAIN, _ZERO, TWO_PI, _mod_v, shortest_path
+from .c2c import _DOMAIN, _EPS, _SNAP, TWO_PI, _mod_v, shortest_path
 from .path import DubinsPath
 
 __all__ = ["dbm_path_to_circle", "dbm_lengths_to_circle"]
@@ -52,11 +52,12 @@ def _table(levels: int, direction: str):
     return np.cos(ang)[None, :], np.sin(ang)[None, :], th1[None, :], sigma[None, :]
 
 
-def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
+def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma, snap, dom):
     """Shortest six-word length (units of rho) to each arrival pose: (n, M).
 
     ``ex, ey`` = (centre - start) / rho, ``rr`` = r / rho, ``th0``: (n, 1); the table: (1, M).
     The goal's left/right turn-circle centres sit at ``e + (rr + sigma) u`` / ``e + (rr - sigma) u``.
+    ``snap``/``dom`` (n, 1): the kernel's tolerances (see :mod:`loiterpath.dubins.c2c`).
     """
     c0, s0 = np.cos(th0), np.sin(th0)
     kl = rr + sigma  # (n, M)
@@ -75,21 +76,21 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
         g = np.arctan2(vy, vx)
         # CSC, same side: psi = g
         if same_l:
-            t = _mod_v(g - th0)
-            q = _mod_v(th1 - g)
+            t = _mod_v(g - th0, snap)
+            q = _mod_v(th1 - g, snap)
         else:
-            t = _mod_v(th0 - g)
-            q = _mod_v(g - th1)
+            t = _mod_v(th0 - g, snap)
+            q = _mod_v(g - th1, snap)
         tot = t + q
         tot += d
-        zero = d < _ZERO
+        zero = d < snap
         if zero.any():
-            single = _mod_v(np.broadcast_to((th1 - th0) if same_l else (th0 - th1), d.shape).copy())
+            single = _mod_v(np.broadcast_to((th1 - th0) if same_l else (th0 - th1), d.shape).copy(), snap)
             tot = np.where(zero, single, tot)
         best = tot if best is None else np.minimum(best, tot, out=best)
         # CCC on the same pair of circles (only when some pair is close enough)
         h = d * 0.25
-        feas = h <= 1.0 + _DOMAIN
+        feas = h <= 1.0 + dom
         if not feas.any():
             continue
         np.minimum(h, 1.0, out=h)
@@ -99,18 +100,18 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
         if same_l:  # LRL
             t = g - th0
             t += 0.5 * p
-            _mod_v(t)
+            _mod_v(t, snap)
             q = th1 - th0
             q = q - t
         else:  # RLR
             t = th0 - g
             t += 0.5 * p
-            _mod_v(t)
+            _mod_v(t, snap)
             q = th0 - th1
             q = q - t
         q += p
-        _mod_v(q)
-        _mod_v(p)
+        _mod_v(q, snap)
+        _mod_v(p, snap)
         tot = t + p
         tot += q
         np.copyto(tot, np.inf, where=~feas)
@@ -124,18 +125,18 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma):
         vy += ay
         d2 = vx * vx
         d2 += vy * vy
-        feas = d2 >= 4.0 * (1.0 - _DOMAIN)
+        feas = d2 >= 4.0 * (1.0 - dom)
         d2 -= 4.0
         np.maximum(d2, 0.0, out=d2)
         p = np.sqrt(d2, out=d2)
         if left:
             psi = np.arctan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
-            t = _mod_v(psi - th0)
-            q = _mod_v(psi - th1)
+            t = _mod_v(psi - th0, snap)
+            q = _mod_v(psi - th1, snap)
         else:
             psi = np.arctan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
-            t = _mod_v(th0 - psi)
-            q = _mod_v(th1 - psi)
+            t = _mod_v(th0 - psi, snap)
+            q = _mod_v(th1 - psi, snap)
         tot = t + q
         tot += p
         np.copyto(tot, np.inf, where=~feas)
@@ -169,12 +170,15 @@ def _dbm_table(s, c, r, rho, levels: int, direction: str, want_arg: bool):
     ey = ((c[:, 1] - s[:, 1]) / rho)[:, None]
     rr = (r / rho)[:, None]
     th0 = s[:, 2:3]
+    mag = (np.maximum(np.abs(s[:, :2]).max(axis=1), np.abs(c).max(axis=1) + r) / rho)[:, None]
+    snap = np.maximum(_SNAP, 16.0 * _EPS * mag)
+    dom = np.maximum(_DOMAIN, 16.0 * _EPS * mag)
     out = np.empty(n)
     arg = np.empty(n, dtype=np.int64) if want_arg else None
     rows = max(1, _CHUNK // m)
     for i in range(0, n, rows):
         j = min(n, i + rows)
-        lens = _min_lengths(ex[i:j], ey[i:j], rr[i:j], th0[i:j], ux, uy, th1, sigma)
+        lens = _min_lengths(ex[i:j], ey[i:j], rr[i:j], th0[i:j], ux, uy, th1, sigma, snap[i:j], dom[i:j])
         if want_arg:
             k = np.argmin(lens, axis=1)
             arg[i:j] = k

@@ -84,8 +84,22 @@ def _wait_heartbeat(link: Link, pred, timeout_s: float):
                            condition=lambda m: m.get_srcComponent() == link.target_component and pred(m))
 
 
-def set_mode(link: Link, mode: str | int, *, timeout_s: float = 3.0, retries: int = 2) -> float:
-    """Switch flight mode; returns seconds from request to the HEARTBEAT that shows it.
+@dataclass(frozen=True)
+class ModeChange:
+    """Monotonic-clock times (s) of a mode change: sent, COMMAND_ACK received, HEARTBEAT showed it.
+
+    ``already`` is True when the vehicle was in the mode before (nothing was sent).
+    """
+
+    mode: int
+    sent_s: float
+    acked_s: float
+    confirmed_s: float
+    already: bool = False
+
+
+def set_mode(link: Link, mode: str | int, *, timeout_s: float = 3.0, retries: int = 2) -> ModeChange:
+    """Switch flight mode and wait until a HEARTBEAT shows it.
 
     Raises :class:`CommandRejected` when refused, :class:`ModeChangeFailed` when the HEARTBEAT never
     shows the mode.
@@ -93,15 +107,16 @@ def set_mode(link: Link, mode: str | int, *, timeout_s: float = 3.0, retries: in
     number, (p2, p3) = mode_number(link, mode)
     t0 = time.monotonic()
     if link.custom_mode == number:
-        return 0.0
+        return ModeChange(number, t0, t0, t0, already=True)
     command_long(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3),
                  timeout_s=min(timeout_s, 1.5), retries=retries, what=f"set mode {mode}")
+    t_ack = time.monotonic()
     hb = _wait_heartbeat(link, lambda m: int(m.custom_mode) == number, timeout_s)
     if hb is None:
         raise ModeChangeFailed(
             f"mode change to {mode} was accepted but the vehicle still reports "
             f"{mode_name(link.autopilot, link.custom_mode)} after {timeout_s:g} s")
-    return time.monotonic() - t0
+    return ModeChange(number, t0, t_ack, time.monotonic())
 
 
 def arm(link: Link, *, force: bool = False, timeout_s: float = 3.0, retries: int = 1) -> None:
@@ -241,7 +256,7 @@ def read_flight_params(link: Link, *, timeout_s: float = 0.5, retries: int = 3) 
 
 
 __all__ = [
-    "ARDUPLANE_MODES", "PX4_MODES", "FlightParams", "arm", "disarm", "set_mode", "mode_name",
+    "ARDUPLANE_MODES", "PX4_MODES", "FlightParams", "ModeChange", "arm", "disarm", "set_mode", "mode_name",
     "mode_number", "px4_custom_mode", "request_message_interval", "request_telemetry", "read_params",
     "read_flight_params", "MAV_RESULT_ACCEPTED",
 ]

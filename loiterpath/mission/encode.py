@@ -211,7 +211,7 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         rows.add(ROLE_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
     s_j = bounds[1:] if len(segs) else np.array([0.0])
     xy_j = np.asarray(poses[1:] if len(segs) else poses[:1])[:, :2]
-    pts = np.column_stack([xy_j, np.asarray([alt_at(s) for s in s_j], dtype=float)])
+    pts = np.column_stack([xy_j, np.broadcast_to(np.asarray(alt_at(np.asarray(s_j)), dtype=float), s_j.shape)])
     return rows, pts
 
 

@@ -65,6 +65,9 @@ def eas2tas(alt_amsl_m):
 
     1 at sea level, about 1.034 at 684 m. Scalars or arrays; altitudes are clamped to -1..11 km.
     """
+    if isinstance(alt_amsl_m, (int, float)):  # scalar fast path (the planner's case)
+        h = min(max(float(alt_amsl_m), -1000.0), 11000.0)
+        return ((_T0_K - _LAPSE_K_PER_M * h) / _T0_K) ** (-0.5 * _DENSITY_EXPONENT)
     h = np.clip(np.asarray(alt_amsl_m, dtype=float), -1000.0, 11000.0)
     ratio = ((_T0_K - _LAPSE_K_PER_M * h) / _T0_K) ** _DENSITY_EXPONENT
     out = 1.0 / np.sqrt(ratio)
@@ -112,6 +115,8 @@ class LoiterModel:
 
     def scale(self, alt_amsl_m: float):
         """The altitude factor: EAS2TAS^2 at ``alt_amsl_m`` (m AMSL) when ``use_eas2tas``, else 1."""
+        if isinstance(alt_amsl_m, (int, float)):
+            return eas2tas(alt_amsl_m) ** 2 if self.use_eas2tas else 1.0
         if not self.use_eas2tas:
             return 1.0 if np.ndim(alt_amsl_m) == 0 else np.ones(np.shape(alt_amsl_m))
         return eas2tas(alt_amsl_m) ** 2
@@ -121,10 +126,14 @@ class LoiterModel:
 
         This is the radius its loiter-exit test projects the aircraft onto.
         """
-        return self.scale(alt_amsl_m) * np.abs(np.asarray(commanded_m, dtype=float)) + 0.0
+        if isinstance(commanded_m, (int, float)):
+            return self.scale(alt_amsl_m) * abs(float(commanded_m))
+        return self.scale(alt_amsl_m) * np.abs(np.asarray(commanded_m, dtype=float))
 
     def flown_radius(self, commanded_m, alt_amsl_m: float = 0.0):
         """Radius (m) flown for a commanded |radius| ``commanded_m`` (m) at ``alt_amsl_m`` (m AMSL)."""
+        if isinstance(commanded_m, (int, float)):
+            return self.scale(alt_amsl_m) * self.gain * abs(float(commanded_m)) + self.offset_m
         out = self.scale(alt_amsl_m) * self.gain * np.abs(np.asarray(commanded_m, dtype=float)) + self.offset_m
         return float(out) if np.ndim(out) == 0 else out
 
@@ -133,6 +142,8 @@ class LoiterModel:
 
         May be <= 0 when ``flown_m`` is below the offset; the caller checks it can be commanded.
         """
+        if isinstance(flown_m, (int, float)):
+            return (float(flown_m) - self.offset_m) / (self.scale(alt_amsl_m) * self.gain)
         out = (np.asarray(flown_m, dtype=float) - self.offset_m) / (self.scale(alt_amsl_m) * self.gain)
         return float(out) if np.ndim(out) == 0 else out
 

@@ -73,6 +73,12 @@ def _num(name: str, value, *, positive: bool = False, nonneg: bool = False) -> f
     return v
 
 
+def _check_lat_lon(lat: float, lon: float, name: str) -> None:
+    """Scalar :func:`loiterpath.geo.check_lat_lon` (same messages), without numpy overhead."""
+    if abs(lat) > 90.0 or abs(lon) > 180.0:
+        check_lat_lon(lat, lon, name)
+
+
 def _groundspeed(airspeed: float, wind: tuple[float, float], theta) -> np.ndarray:
     """Ground speed (m/s) holding a track of math heading ``theta`` at ``airspeed`` in ``wind``."""
     wx, wy = wind
@@ -139,8 +145,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     start_lon = _num("start_lon", start_lon)
     sensor_lat = _num("sensor_lat", sensor_lat)
     sensor_lon = _num("sensor_lon", sensor_lon)
-    check_lat_lon(start_lat, start_lon, "start position (start_lat, start_lon)")
-    check_lat_lon(sensor_lat, sensor_lon, "sensor position (sensor_lat, sensor_lon)")
+    _check_lat_lon(start_lat, start_lon, "start position (start_lat, start_lon)")
+    _check_lat_lon(sensor_lat, sensor_lon, "sensor position (sensor_lat, sensor_lon)")
     if abs(sensor_lat) > 89.5:
         raise InputError("sensor_lat: too close to a pole for the local frame (|lat| must be <= 89.5)")
     start_alt_m = _num("start_alt_m", start_alt_m)
@@ -171,7 +177,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
             raise InputError(f"home must be (lat, lon, alt AMSL m), got {home!r}") from None
         if len(home) != 3 or not all(math.isfinite(v) for v in home):
             raise InputError(f"home must be three finite numbers (lat, lon, alt AMSL m), got {home!r}")
-        check_lat_lon(home[0], home[1], "home")
+        _check_lat_lon(home[0], home[1], "home")
     if loiter_model is not None and not isinstance(loiter_model, LoiterModel):
         raise InputError(f"loiter_model must be a LoiterModel, got {type(loiter_model).__name__}")
     notes: list[str] = []
@@ -280,8 +286,10 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
                                         max_climb_gradient, max_descent_gradient)
 
     def alt_at(s):
-        return altitude_profile(s, length, start_alt_m, loiter_alt_m, max_climb_gradient,
-                                max_descent_gradient)[0]
+        """Altitude (m above home) at arc length ``s`` (m): the ramp of ``altitude_profile``."""
+        if isinstance(s, float):
+            return start_alt_m + grad * min(max(s, 0.0), length)
+        return start_alt_m + grad * np.clip(np.asarray(s, dtype=float), 0.0, length)
 
     arrival_alt = float(alt_at(length))
     if not reached:

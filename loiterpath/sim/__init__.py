@@ -45,7 +45,10 @@ class SimHandle:
     ``server``: the :class:`SimServer`; ``vehicle``: the simulated vehicle (hold ``lock`` to touch it
     while running); ``connection_string``: what a pymavlink client opens (``udpout:127.0.0.1:PORT``
     for a UDP endpoint, ``tcp:127.0.0.1:PORT`` for TCP); ``connection_strings``: one per endpoint;
-    ``port``: the first endpoint's port.
+    ``port``: the first endpoint's port. Over UDP the simulator answers whoever sends (ArduPilot's
+    ``udpin``), so a client must send something first (e.g. a HEARTBEAT) before it hears anything;
+    ``wait_heartbeat()`` alone on a fresh ``udpout`` link waits forever. TCP clients are served from
+    the moment they connect.
     """
 
     server: SimServer
@@ -97,7 +100,7 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
                     home: Sequence[float] = (47.397742, 8.545594, 488.0), speedup: float = 20.0, seed: int = 0,
                     params: Optional[dict[str, float]] = None, wind_ms: Sequence[float] = (0.0, 0.0),
                     gust_ms: float = 0.0, gps_noise_m: float = 0.0,
-                    airborne: Optional[Sequence[float]] = None, require_signing_key: Optional[bytes] = None,
+                    airborne: Optional[Sequence[float]] = None, require_signing_key: Optional[bytes | str] = None,
                     mission_capacity: int = 650, physics_dt_s: float = 0.02, sysid: int = 1,
                     vehicle: Any = None) -> SimHandle:
     """Start an embedded simulator on loopback and return its :class:`SimHandle`.
@@ -106,11 +109,15 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
     pick a free port). ``home``: (lat deg, lon deg, alt m AMSL). ``speedup``: sim seconds per wall
     second. ``seed``: the vehicle's random seed. ``params``: ArduPlane parameter overrides.
     ``wind_ms``: steady wind (north, east) m/s as the flight model takes it. ``airborne``: start in
-    flight at (lat, lon, rel_alt_m, compass heading deg). ``require_signing_key``: 32 bytes to require
-    MAVLink 2 signing. ``vehicle``: an already built vehicle object to serve instead of a new
+    flight at (lat, lon, rel_alt_m, compass heading deg). ``require_signing_key``: 32 bytes (or 64 hex
+    digits, or a passphrase hashed with SHA-256) to require MAVLink 2 signing. ``vehicle``: an already built vehicle object to serve instead of a new
     ``SimVehicle`` (tests use this).
     """
     lat, lon, alt = _check_home(home)
+    if isinstance(require_signing_key, str):
+        from ..link.connection import signing_key_bytes   # 64 hex digits, or a passphrase
+
+        require_signing_key = signing_key_bytes(require_signing_key)
     if require_signing_key is not None:
         require_signing_key = bytes(require_signing_key)
         if len(require_signing_key) != 32:

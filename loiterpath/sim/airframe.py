@@ -88,6 +88,7 @@ class Airframe:
         self.throttle_pct = 0.0
         self.vx = 0.0
         self.vy = 0.0
+        self._e2t = eas2tas(self.alt)
         self._update_velocity()
 
     # --- randomness ----------------------------------------------------------------------
@@ -99,13 +100,13 @@ class Airframe:
     # --- derived -------------------------------------------------------------------------
     @property
     def eas2tas(self) -> float:
-        """EAS-to-TAS ratio at the current altitude."""
-        return eas2tas(self.alt)
+        """EAS-to-TAS ratio at the current altitude (updated every step)."""
+        return self._e2t
 
     @property
     def tas(self) -> float:
         """True airspeed (m/s)."""
-        return self.eas * eas2tas(self.alt)
+        return self.eas * self._e2t
 
     @property
     def airspeed_reading(self) -> float:
@@ -131,7 +132,7 @@ class Airframe:
             self.vx = v * math.cos(self.yaw)
             self.vy = v * math.sin(self.yaw)
             return
-        v = self.eas * eas2tas(self.alt)
+        v = self.eas * self._e2t
         we, wn = self.wind
         self.vx = v * math.cos(self.yaw) + we
         self.vy = v * math.sin(self.yaw) + wn
@@ -187,7 +188,8 @@ class Airframe:
             climb_dem = min(climb_dem, -2.0)
         cd = min(max(climb_dem, -sink_max), climb_max)
         self.climb += (cd - self.climb) * min(dt / m.climb_tau_s, 1.0)
-        tas = self.eas * eas2tas(self.alt)
+        self._e2t = e2t = eas2tas(self.alt)
+        tas = self.eas * e2t
         # coordinated turn: yaw rate g tan(roll) / V (clockwise for + roll)
         self.yaw = (self.yaw - GRAVITY_MSS * math.tan(self.roll) / max(tas, 1.0) * dt) % (2.0 * math.pi)
         self._update_velocity()

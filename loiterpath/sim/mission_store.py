@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import logging
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
 
@@ -135,6 +136,11 @@ class Outgoing:
     link: Any
     name: str
     fields: dict = field(default_factory=dict)
+
+
+def _f32(value: float) -> float:
+    """Round to IEEE single precision (the autopilot converts float MISSION_ITEM degrees in float32)."""
+    return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
 def _u(value: float, hi: int) -> int:
@@ -476,7 +482,7 @@ class MissionStore:
                 return [self._ack(link, sysid, compid, MAV_MISSION_INVALID_PARAM5_X, mtype)]
             if not (math.isfinite(y) and abs(y) <= 180.0):
                 return [self._ack(link, sysid, compid, MAV_MISSION_INVALID_PARAM6_Y, mtype)]
-            xi, yi = int(x * 1e7), int(y * 1e7)
+            xi, yi = int(_f32(_f32(x) * _f32(1e7))), int(_f32(_f32(y) * _f32(1e7)))   # float32 maths, as ArduPilot
         else:
             xi, yi = int(msg.x), int(msg.y)
         item = WireItem(seq=int(msg.seq), frame=int(msg.frame), command=int(msg.command),

@@ -74,6 +74,11 @@ NAV_COMMANDS = frozenset({
     30, 31, 82, 83, 84, 85, 92, 93, 94, 95,  # other NAV_* ids (handled as "skip")
 })
 MAV_CMD_DO_CHANGE_SPEED = 178
+_CMD_NAMES = {
+    MAV_CMD_NAV_WAYPOINT: "WP", MAV_CMD_NAV_LOITER_UNLIM: "LoitUnlim", MAV_CMD_NAV_LOITER_TURNS: "LoitTurns",
+    MAV_CMD_NAV_LOITER_TIME: "LoitTime", MAV_CMD_NAV_RETURN_TO_LAUNCH: "RTL", MAV_CMD_NAV_LAND: "Land",
+    MAV_CMD_NAV_TAKEOFF: "Takeoff", MAV_CMD_DO_CHANGE_SPEED: "ChangeSpeed",
+}
 LOITER_RADIUS_DEFAULT = 60.0
 
 
@@ -304,6 +309,8 @@ class Navigator:
         if old == MODE_AUTO and mode != MODE_AUTO:
             self._mission_running = False
         self.mode = mode
+        if old != mode:
+            self.emit(SimEvent("mode", None, MODE_NAMES[mode], SEVERITY_INFO))
         self.fixed_roll = None
         self.climb_override = None
         self.loiter_start_time = None
@@ -333,8 +340,6 @@ class Navigator:
             self.target_alt = self.home_alt + self.p("TKOFF_ALT", 50.0)
         else:
             self.target_alt = cur.alt if not self.ac.on_ground else self.home_alt
-        if old != mode:
-            self.emit(SimEvent("mode", None, MODE_NAMES[mode], SEVERITY_INFO))
         return True
 
     def _do_rtl(self) -> None:
@@ -373,16 +378,18 @@ class Navigator:
 
     # --- mission -----------------------------------------------------------------------------
     def load(self, cmds: list[Cmd]) -> None:
-        """Replace the mission; a running mission restarts at its current seq if still valid."""
+        """Replace the mission. Like ArduPilot, a running nav command keeps flying its cached copy
+        until it completes; the next ones are read from the new mission."""
         self.cmds = cmds
-        if self.current_seq >= len(cmds) or self.current_seq == 0:
-            self.current_seq = 1 if len(cmds) > 1 else 0
-            if len(cmds) > 1:
-                self.emit(SimEvent("current", self.current_seq))
         self._mission_complete = False
-        self._cmd = None
-        if self.mode == MODE_AUTO and self._mission_running:
-            self._start_at(self.current_seq)
+        running = self.mode == MODE_AUTO and self._mission_running and self._cmd is not None
+        if not running:
+            self._cmd = None
+            if self.current_seq >= len(cmds) or self.current_seq == 0:
+                new = 1 if len(cmds) > 1 else 0
+                if new != self.current_seq:
+                    self.current_seq = new
+                    self.emit(SimEvent("current", new))
 
     def set_current(self, seq: int) -> bool:
         """Make ``seq`` the current item (0 means 1); starts it now when the mission is running."""
@@ -404,11 +411,12 @@ class Navigator:
             self._mission_running = False
             self._exit_mission("Aircraft in auto without a running mission")
             return
-        if self._mission_complete or self.current_seq <= 0:
-            self.current_seq = 1
+        start = self.current_seq
+        if self._mission_complete or start <= 0 or start >= len(self.cmds):
+            start = 1
             self._mission_complete = False
         self._mission_running = True
-        self._start_at(self.current_seq)
+        self._start_at(start)
 
     def _start_at(self, seq: int) -> None:
         """Run DO commands from ``seq`` until a nav command, and start it (or end the mission)."""
@@ -416,14 +424,13 @@ class Navigator:
         while i < len(self.cmds):
             c = self.cmds[i]
             if c.is_nav:
-                if i != self.current_seq or self._cmd is None or self._cmd.seq != i:
-                    changed = i != self.current_seq
+                if i != self.current_seq:
                     self.current_seq = i
-                    if changed:
-                        self.emit(SimEvent("current", i))
+                    self.emit(SimEvent("current", i))
                 self._cmd = c
                 self._start_command(c)
                 return
+            self._text(f"Mission: {c.seq} {_CMD_NAMES.get(c.id, str(c.id))}")
             self._do_command(c)
             i += 1
         self._mission_complete = True
@@ -446,6 +453,7 @@ class Navigator:
                 self._text(f"Set airspeed {int(speed)} m/s")
 
     def _start_command(self, c: Cmd) -> None:
+        self._text(f"Mission: {c.seq} {_CMD_NAMES.get(c.id, str(c.id))}")
         self.loiter_start_time = None
         self.loiter_time_start = None
         self.takeoff_complete = True
@@ -576,7 +584,8 @@ class Navigator:
         elif c.id == MAV_CMD_NAV_WAYPOINT:
             done = self._verify_nav_wp(c)
         elif c.id == MAV_CMD_NAV_LOITER_UNLIM:
-            self.update_loiter(abs(c.p3) if abs(c.p3) > 1 else 0.0)
+            r = float(int(abs(c.p3))) if math.isfinite(c.p3) else 0.0  # stored as whole metres
+            self.update_loiter(r if r > 1 else 0.0)
         elif c.id == MAV_CMD_NAV_LOITER_TURNS:
             done = self._verify_loiter_turns(c)
         elif c.id == MAV_CMD_NAV_LOITER_TIME:
@@ -631,6 +640,12 @@ class Navigator:
             self.update_waypoint(self.prev_wp, target)
         else:
             self.update_waypoint(self._current_loc(), target)
+        wmr = self.p("WP_MAX_RADIUS", 0.0)
+        if wmr > 0 and self.wp_distance > wmr:
+            # not close enough yet: keep going round until within WP_MAX_RADIUS
+            if _proportion(ac.x, ac.y, self.prev_wp, target) >= 1.0 and passby == 0:
+                self.prev_wp = self._current_loc()
+            return False
         if acceptance > 0:
             acc_m = float(acceptance)
         elif passby == 0:

@@ -3,65 +3,14 @@
 from __future__ import annotations
 
 import json
-import math
 
-import numpy as np
 import pytest
 
-from loiterpath.check import Track
+from _check_support import ALT, CENTRE, HOME_AMSL, TRUE, flown, loiter_track
+
 from loiterpath.check.calibrate import LoiterTarget, calibrate, find_loiters
 from loiterpath.errors import InputError
-from loiterpath.geo import LocalFrame
 from loiterpath.mission.loiter_model import LoiterModel
-
-CENTRE = (-35.363262, 149.165237)
-HOME_AMSL = 584.0
-ALT = 100.0
-
-
-def loiter_track(flown_radii, turns=3.0, v=23.5, dt=0.2, direction="ccw", noise=0.0, seed=1, transition_s=25.0,
-                 lead_in=True, with_amsl=True) -> Track:
-    """Circles of the given radii about CENTRE, joined by spirals, after a straight lead-in."""
-    k = 1.0 if direction == "ccw" else -1.0
-    ts, rs = [0.0], [None]
-    t_parts, r_parts = [], []
-    t = 0.0
-    for i, R in enumerate(flown_radii):
-        if i:
-            tt = np.arange(0.0, transition_s, dt)
-            t_parts.append(t + tt)
-            r_parts.append(flown_radii[i - 1] + (R - flown_radii[i - 1]) * tt / transition_s)
-            t += transition_s
-        dur = turns * 2 * math.pi * R / v
-        tt = np.arange(0.0, dur, dt)
-        t_parts.append(t + tt)
-        r_parts.append(np.full(tt.size, float(R)))
-        t += dur
-    tc = np.concatenate(t_parts)
-    rc = np.concatenate(r_parts)
-    phi = np.cumsum(np.concatenate([[0.0], k * v * np.diff(tc) / rc[1:]]))
-    x, y = rc * np.cos(phi), rc * np.sin(phi)
-    if lead_in:
-        tl = np.arange(-60.0, 0.0, dt)
-        xl = np.full(tl.size, x[0])
-        yl = y[0] + k * v * tl  # flying towards the circle's tangent point
-        tc, x, y = np.concatenate([tl, tc]), np.concatenate([xl, x]), np.concatenate([yl, y])
-    if noise:
-        rng = np.random.default_rng(seed)
-        x = x + rng.normal(0, noise, x.size)
-        y = y + rng.normal(0, noise, y.size)
-    lat, lon = LocalFrame(*CENTRE).to_geodetic(x, y)
-    alt = np.full(tc.size, ALT)
-    return Track(tc + 100.0, lat, lon, alt, None, np.full(tc.size, v), alt + HOME_AMSL if with_amsl else None,
-                 source="synthetic-loiters")
-
-
-TRUE = LoiterModel(gain=0.927, offset_m=17.2)
-
-
-def flown(cmds):
-    return [TRUE.flown_radius(c, HOME_AMSL + ALT) for c in cmds]
-
 
 def test_find_loiters_sees_each_radius():
     radii = flown([80, 100, 120])

@@ -6,6 +6,7 @@ import json
 import sys
 
 import pytest
+from _check_support import ALT, CENTRE, HOME_AMSL, flown, loiter_track
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from loiterpath.check import save_tlog
@@ -13,7 +14,6 @@ from loiterpath.check.synthetic import ideal_track
 from loiterpath.cli import main
 from loiterpath.mission.loiter_model import LoiterModel
 
-from test_calibrate import ALT, CENTRE, HOME_AMSL, flown, loiter_track
 
 
 @pytest.fixture

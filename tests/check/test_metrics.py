@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from _check_support import RHO, R, sls_path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -16,7 +17,6 @@ from loiterpath.check.synthetic import ideal_track, plan_for_path
 from loiterpath.dubins.path import DubinsPath, Segment
 from loiterpath.errors import InputError
 
-from conftest import RHO, R, sls_path
 
 
 def test_perfect_track_passes_with_zero_error(plan_ccw):
@@ -281,3 +281,24 @@ def test_any_offset_below_turn_radius_is_measured_exactly(offset, direction):
     tr = check_track(plan, ideal_track(plan, offset_m=offset, dt_s=0.5, loiter_turns=1.2)).metrics.transit
     assert tr.xtrack_max_m == pytest.approx(abs(offset), abs=1e-6)
     assert tr.xtrack_rms_m == pytest.approx(abs(offset), abs=1e-6)
+
+
+def test_leaving_the_circle_ends_the_loiter(plan_ccw):
+    """After two turns the aircraft flies away (as in RTL): the loiter statistics stop there."""
+    from loiterpath.geo import LocalFrame
+
+    base = ideal_track(plan_ccw, loiter_turns=2.0)
+    fr = LocalFrame(plan_ccw.origin_lat, plan_ccw.origin_lon)
+    x, y = base.to_local(fr)
+    t_away = base.t_s[-1] + 0.1 * np.arange(1, 601)
+    xa = x[-1] + 22.0 * 0.1 * np.arange(1, 601)  # east, away from the circle
+    la, lo = fr.to_geodetic(xa, np.full(xa.size, y[-1]))
+    tr = Track(np.concatenate([base.t_s, t_away]), np.concatenate([base.lat, la]), np.concatenate([base.lon, lo]),
+               np.full(base.t_s.size + 600, 100.0), source="rtl")
+    rep = check_track(plan_ccw, tr)
+    lo_m = rep.metrics.loiter
+    assert lo_m.left_t_s is not None and lo_m.left_t_s > base.t_s[-1]
+    assert lo_m.radius_max_m < R + 0.5 * R + 1e-6
+    assert lo_m.turns_completed == pytest.approx(2.0 + 36.4 / (2 * math.pi * R), abs=0.05)
+    assert rep.passed
+    assert (rep.metrics.series.phase[-100:] == 3).all()

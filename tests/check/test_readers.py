@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _dataflash_writer import DataFlashWriter
 from pymavlink import DFReader
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -11,7 +12,6 @@ from loiterpath.check import Track, check_track, read_log, read_track, save_tlog
 from loiterpath.check.synthetic import ideal_track
 from loiterpath.errors import InputError
 
-from dfwriter import DataFlashWriter
 
 WALL0 = 1_700_000_000.0
 
@@ -190,3 +190,19 @@ def test_bin_without_positions(tmp_path):
     p.write_bytes(w.data())
     with pytest.raises(InputError, match="no POS or GPS"):
         read_track(p)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 1e5), st.floats(-89.9, 89.9), st.floats(-179.9, 179.9),
+                          st.floats(-500, 5000)), min_size=1, max_size=50))
+def test_csv_round_trip_any_samples(tmp_path_factory, rows):
+    a = np.asarray(rows)
+    tr = Track(a[:, 0], a[:, 1], a[:, 2], a[:, 3], source="h")
+    p = tr.save_csv(tmp_path_factory.mktemp("csv") / "h.csv")
+    got = read_track(p)
+    assert np.allclose(got.t_s, tr.t_s, atol=6e-4) and np.allclose(got.lat, tr.lat, atol=6e-9)
+    assert np.allclose(got.lon, tr.lon, atol=6e-9) and np.allclose(got.alt_m, tr.alt_m, atol=6e-4)

@@ -126,3 +126,28 @@ def test_flight_recorded_over_mavlink_passes(tmp_path):
     assert len(track) > 200
     assert rep.passed, rep.summary_text()
     assert rep.metrics.loiter.direction == plan.direction
+
+
+def test_calibrate_on_simulated_loiters_matches_the_reference():
+    """Loiters at 80 m and 120 m commanded on the simulator; the fitted model reproduces the SITL
+    figures of the reference (96.5 m and 136 m flown at 684 m AMSL, about 116 m for 100 m)."""
+    from loiterpath.check.calibrate import LoiterTarget, calibrate
+    from loiterpath.mission.items import (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM,
+                                          MAV_CMD_NAV_WAYPOINT, MissionItem)
+
+    centre = (HOME[0] + 0.005, HOME[1])
+    items = [MissionItem(MAV_CMD_NAV_WAYPOINT, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=0.0),
+             MissionItem(MAV_CMD_NAV_LOITER_TURNS, param1=4, param3=80.0, lat_deg=centre[0], lon_deg=centre[1],
+                         alt_m=100.0),
+             MissionItem(MAV_CMD_NAV_LOITER_TURNS, param1=4, param3=120.0, lat_deg=centre[0], lon_deg=centre[1],
+                         alt_m=100.0),
+             MissionItem(MAV_CMD_NAV_LOITER_UNLIM, param3=120.0, lat_deg=centre[0], lon_deg=centre[1], alt_m=100.0)]
+    v = sim_vehicle.SimVehicle(*HOME, airborne=(HOME[0], HOME[1], 100.0, 0.0))
+    v.load_mission(items)
+    v.set_mode(AUTO)
+    cal = calibrate([_fly(v, 300.0)], [LoiterTarget(centre[0], centre[1], (80.0, 120.0), "test")])
+    flown = {s.commanded_m: s.flown_m for s in cal.samples}
+    assert flown[80.0] == pytest.approx(96.5, abs=2.0)
+    assert flown[120.0] == pytest.approx(136.0, abs=2.0)
+    assert cal.model.flown_radius(100.0, HOME[2] + 100.0) == pytest.approx(116.0, abs=2.0)
+    assert all(s.direction == "cw" for s in cal.samples)

@@ -137,17 +137,23 @@ def sampled_mission(path: DubinsPath, step: float = 25.0) -> list[MissionItem]:
 
 
 def predicted_flown_radius(radius_cmd: float, *, speed_tas: float, period_s: float = 15.0,
-                           e2t: float = 1.0, roll_tracking: float = 0.74) -> float:
-    """Steady loiter radius of the simulator for a commanded radius (closed form of its loop)."""
+                           damping: float = 0.75, e2t: float = 1.0, roll_tracking: float = 0.737) -> float:
+    """Steady loiter radius of the simulator for a commanded radius (closed form of its loop).
+
+    On the circle the L1 loiter law demands ``V^2/R + Kx (R - r_s)`` and the airframe achieves
+    ``roll_tracking`` of it, which must equal ``V^2/R``. Tight circles are limited by the capture
+    law, which takes over when it asks for less (at most ``4 pi zeta V / period``): R >= V period /
+    (4 pi zeta roll_tracking), about 51 m at 23.5 m/s, period 15, damping 0.75."""
     kx = (2.0 * math.pi / period_s) ** 2
     rs = radius_cmd * e2t * e2t
     c = (1.0 - roll_tracking) * speed_tas ** 2 / (roll_tracking * kx)
-    return 0.5 * (rs + math.sqrt(rs * rs + 4.0 * c))
+    r_min = speed_tas * period_s / (4.0 * math.pi * damping * roll_tracking)
+    return max(0.5 * (rs + math.sqrt(rs * rs + 4.0 * c)), r_min)
 
 
 def command_for_flown_radius(radius_flown: float, *, speed_tas: float, period_s: float = 15.0,
-                             e2t: float = 1.0, roll_tracking: float = 0.74) -> float:
-    """Inverse of :func:`predicted_flown_radius` (m, before storage rounding)."""
+                             e2t: float = 1.0, roll_tracking: float = 0.737) -> float:
+    """Inverse of :func:`predicted_flown_radius` above its minimum (m, before storage rounding)."""
     kx = (2.0 * math.pi / period_s) ** 2
     c = (1.0 - roll_tracking) * speed_tas ** 2 / (roll_tracking * kx)
     return (radius_flown - c / radius_flown) / (e2t * e2t)

@@ -30,6 +30,7 @@ from _flight_support import (
     home_item,
     item,
     path_crosstrack,
+    predicted_flown_radius,
     rms,
     sampled_mission,
     wp,
@@ -132,9 +133,14 @@ def _arcs_radius_command() -> float:
 
 
 def test_arcs_radius_command_flies_the_planned_radius():
+    # 49 m is at the edge of what the loop can hold at 23.5 m/s (capture-law limit, about 51 m)
     rc = _arcs_radius_command()
     mean, sd = flown_loiter_radius(rc, settle_s=200.0, measure_s=60.0)
     assert abs(mean - PLAN_RADIUS) < 0.05 * PLAN_RADIUS, (rc, mean)
+    tight, _ = flown_loiter_radius(10.0, settle_s=200.0, measure_s=60.0)
+    assert tight == pytest.approx(predicted_flown_radius(10.0, speed_tas=23.5), rel=0.03)
+    assert tight > 45.0
+    assert flown_loiter_radius(150.0)[0] == pytest.approx(166.0, rel=0.10)
 
 
 @pytest.mark.parametrize("k", range(len(ROUTES)))

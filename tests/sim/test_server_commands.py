@@ -223,3 +223,20 @@ def test_telemetry_timestamps_are_sim_time(sim):
         assert sys_status.voltage_battery > 0
     finally:
         m.close()
+
+
+def test_guided_mission_item_current_2(sim):
+    m = connect(sim.connection_string)
+    try:
+        it = mavutil.mavlink.MAVLink_mission_item_int_message(1, 1, 0, 6, 16, 2, 1, 0, 0, 0, 0, 474000000,
+                                                              85500000, 90.0, 0)
+        m.mav.send(it)
+        assert wait_for(m, "MISSION_ACK").type == MAVLINK.MAV_MISSION_ERROR          # not in GUIDED
+        assert command(m, MAVLINK.MAV_CMD_DO_SET_MODE, 1, 15).result == 0
+        m.mav.send(it)
+        assert wait_for(m, "MISSION_ACK").type == MAVLINK.MAV_MISSION_ACCEPTED
+        with sim.lock:
+            assert sim.vehicle.guided == pytest.approx((47.4, 8.55, 90.0, None))
+            assert sim.vehicle.mission[1:] == []       # not stored in the mission
+    finally:
+        m.close()

@@ -294,3 +294,16 @@ def test_mission_item_reached_and_current_stream(sim):
         assert cur is not None and cur.mission_state == MAVLINK.MISSION_STATE_ACTIVE and cur.mission_mode == 1
     finally:
         m.close()
+
+
+def test_same_gcs_restarts_upload_from_a_new_link(sim):
+    a = connect(sim.connection_string, sysid=250)
+    b = connect(sim.connection_string, sysid=250)        # the same GCS id, reconnected (new port)
+    try:
+        a.mav.mission_count_send(a.target_system, a.target_component, 3, 0)
+        assert wait_for(a, "MISSION_REQUEST") is not None
+        a.close()
+        assert upload(b, [item_int(i, 16, LAT, LON, 40.0 + i) for i in range(2)]).type == 0
+        assert [g.z for g in download(b)[1:]] == [41.0]
+    finally:
+        b.close()

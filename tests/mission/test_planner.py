@@ -1,0 +1,136 @@
+"""make_plan end to end on the real solver, and its input validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import HOME, SENSOR, base_kwargs
+from loiterpath.errors import InputError
+from loiterpath.mission import Plan, make_plan
+from loiterpath.mission.items import MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS
+from loiterpath.mission.loiter_model import LoiterModel
+from loiterpath.mission.planner import local_frame
+from loiterpath.mission.quantize import is_representable_loiter_radius
+
+
+def _local(plan, lat, lon):
+    x, y = local_frame(plan.origin_lat, plan.origin_lon).to_local(lat, lon)
+    return np.asarray(x), np.asarray(y)
+
+
+def test_end_to_end_ardupilot_arcs():
+    plan = make_plan(**base_kwargs())
+    assert isinstance(plan, Plan) and plan.encoding == "arcs" and plan.autopilot == "ardupilot"
+    # the path ends tangent to the flown circle, circulating in the plan's direction
+    x, y, th = plan.path.end
+    assert math.hypot(x, y) == pytest.approx(plan.circle_radius_m, abs=1e-6)
+    tangent = math.atan2(y, x) + (math.pi / 2 if plan.direction == "ccw" else -math.pi / 2)
+    assert math.cos(th - tangent) == pytest.approx(1.0, abs=1e-9)
+    # the commanded radius is representable and the flown circle is what the model predicts
+    assert is_representable_loiter_radius(plan.commanded_radius_m, "ardupilot")
+    model = LoiterModel.from_dict(plan.extra["loiter_model"])
+    alt_amsl = HOME[2] + plan.loiter_alt_m
+    assert model.flown_radius(plan.commanded_radius_m, alt_amsl) == pytest.approx(plan.circle_radius_m)
+    assert abs(plan.circle_radius_m - 120.0) < 1.0
+    # SITL plane: L1-limited turn radius, raised to a whole-metre arc command
+    assert 39.4 <= plan.turn_radius_m < 40.5
+    assert model.flown_radius(plan.extra["arc_commanded_radius_m"], alt_amsl) == pytest.approx(plan.turn_radius_m)
+    # time = length / ground speed (no wind)
+    assert plan.expected_length_m == pytest.approx(plan.path.length)
+    assert plan.expected_time_s == pytest.approx(plan.path.length / 22.0)
+    assert plan.groundspeed_ms == pytest.approx(22.0)
+    # the last recorded waypoint is the arrival point
+    wx, wy = _local(plan, plan.waypoints[-1, 0], plan.waypoints[-1, 1])
+    assert math.hypot(wx - x, wy - y) < 0.01
+    # the target loiter: sign = direction, at the sensor
+    tgt = [it for it, r in zip(plan.mission.items, plan.extra["item_roles"]) if r == "target-loiter"][0]
+    assert tgt.command == MAV_CMD_NAV_LOITER_TURNS and tgt.param3 == plan.loiter_signed_radius_m
+    assert (tgt.lat_deg, tgt.lon_deg) == pytest.approx(SENSOR, abs=1e-9)
+    assert not any(it.has_nan() for it in plan.mission.items)
+
+
+def test_plan_json_round_trip():
+    plan = make_plan(**base_kwargs(encoding="waypoints"))
+    back = Plan.from_json(plan.to_json())
+    assert back.mission == plan.mission
+    assert back.path == plan.path
+    assert np.allclose(back.waypoints, plan.waypoints)
+    assert back.extra["loiter_model"] == plan.extra["loiter_model"]
+
+
+@pytest.mark.parametrize("direction", ["cw", "ccw"])
+def test_direction_is_honoured(direction):
+    plan = make_plan(**base_kwargs(direction=direction))
+    assert plan.direction == direction == plan.path.direction
+    assert np.sign(plan.loiter_signed_radius_m) == (1 if direction == "cw" else -1)
+
+
+def test_px4_plan():
+    plan = make_plan(**base_kwargs(autopilot="px4", turns=2))
+    assert plan.encoding == "waypoints" and not plan.mission.has_home
+    tgt = plan.mission.items[-2]
+    assert tgt.command == MAV_CMD_NAV_LOITER_TIME
+    # time from turns, the flown radius and the ground speed; PX4 model: flown = commanded
+    assert plan.circle_radius_m == pytest.approx(120.0, abs=1e-4)
+    assert tgt.param1 == pytest.approx(2 * 2 * math.pi * plan.circle_radius_m / 22.0, rel=1e-6)
+
+
+def test_wind_changes_time_and_radius():
+    calm = make_plan(**base_kwargs(bank_limit_deg=30.0, radius_m=300.0))
+    windy = make_plan(**base_kwargs(bank_limit_deg=30.0, radius_m=300.0, wind_ms=(0.0, 8.0)))
+    assert windy.turn_radius_m > calm.turn_radius_m
+    assert windy.expected_time_s != pytest.approx(calm.expected_time_s)
+    assert windy.wind_ms == (0.0, 8.0)
+
+
+def test_turn_radius_given_and_default_airspeed_noted():
+    plan = make_plan(**base_kwargs(airspeed_ms=None, bank_limit_deg=None, turn_radius_m=60.0))
+    assert plan.turn_radius_m == pytest.approx(60.0, abs=1.0)
+    assert any("airspeed not given" in n for n in plan.notes)
+
+
+def test_too_short_for_the_climb_is_noted():
+    plan = make_plan(**base_kwargs(loiter_alt_m=600.0, max_climb_gradient=0.05))
+    assert not plan.extra["altitude_reached"]
+    assert any("loiter climbs" in n for n in plan.notes)
+    assert plan.mission.items[-2].alt_m == 600.0
+
+
+def test_custom_loiter_model_used():
+    model = LoiterModel(gain=1.0, offset_m=0.0, use_eas2tas=False)
+    plan = make_plan(**base_kwargs(loiter_model=model))
+    assert plan.commanded_radius_m == 120.0 and plan.circle_radius_m == 120.0
+
+
+def test_frame_is_cached():
+    assert local_frame(*SENSOR) is local_frame(*SENSOR)
+
+
+@pytest.mark.parametrize("over,match", [
+    (dict(start_lat=91.0), "start_lat"), (dict(sensor_lon=200.0), "sensor_lon"),
+    (dict(radius_m=0.0), "radius_m"), (dict(radius_m=-5.0), "radius_m"),
+    (dict(radius_m=30.0), "radius_m"),  # below the turn radius
+    (dict(radius_m=5000.0), "radius_m"),  # not representable (max 2550 m commanded)
+    (dict(radius_m=8.0), "radius_m"),  # tighter than any commanded loiter flies
+    (dict(turns=1.5), "turns"), (dict(turns=-1), "turns"),
+    (dict(direction="left"), "direction"), (dict(after="land"), "after"),
+    (dict(autopilot="inav"), "autopilot"), (dict(encoding="splines"), "encoding"),
+    (dict(autopilot="px4", encoding="arcs"), "encoding"),
+    (dict(turn_radius_m=50.0), "not both"), (dict(bank_limit_deg=None), "bank_limit_deg"),
+    (dict(bank_limit_deg=95.0), "bank_limit_deg"), (dict(airspeed_ms=-3.0), "airspeed_ms"),
+    (dict(wind_ms=(30.0, 0.0)), "wind"), (dict(wind_ms=(1.0,)), "wind_ms"),
+    (dict(home=(1.0, 2.0)), "home"), (dict(heading_deg=float("nan")), "heading_deg"),
+    (dict(loiter_alt_m="high"), "loiter_alt_m"), (dict(loiter_model="model.json"), "loiter_model"),
+    (dict(start_lat=10.0), "km from the sensor"),
+])
+def test_bad_input_names_the_argument(over, match):
+    with pytest.raises(InputError, match=match):
+        make_plan(**base_kwargs(**over))
+
+
+def test_keyword_only():
+    with pytest.raises(TypeError):
+        make_plan(-35.0, 149.0)  # type: ignore[misc]
