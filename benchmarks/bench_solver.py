@@ -30,11 +30,7 @@ import numpy as np
 
 from loiterpath.dubins.dbm import dbm_lengths_to_circle
 
-try:
-    from loiterpath.dubins import shortest_path_to_circle, shortest_paths_to_circle
-except ImportError:  # the analytic solver's exports may land separately
-    from loiterpath.dubins.batch import shortest_paths_to_circle
-    from loiterpath.dubins.circle import shortest_path_to_circle
+from loiterpath.dubins import shortest_path_to_circle, shortest_paths_to_circle
 
 # Paper, Table 1 (MATLAB, i7-8550U @ 1.8 GHz): seconds per problem.
 PAPER_ANALYTIC = (1.15e-4, 1.34e-4, 1.39e-4, 1.31e-4, 1.48e-4)

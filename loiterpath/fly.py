@@ -2,36 +2,45 @@
 
 :func:`fly_to_sensor` on a connected :class:`~loiterpath.link.Link`:
 
-1. asks for telemetry (GLOBAL_POSITION_INT, VFR_HUD, MISSION_CURRENT at 10/10/2 Hz), timing each
-   COMMAND_LONG/COMMAND_ACK exchange: the median is the link's round trip ``rtt``;
-2. reads the flight parameters (roll limit, cruise airspeed, L1 period/damping) unless a turn
-   radius is given, and the home altitude (GLOBAL_POSITION_INT: AMSL minus relative);
-3. watches the aircraft for ``state_window_s``: position, ground velocity, course rate (turn rate)
-   and the vehicle clock's rate against the wall clock (a simulator may run faster than real time);
+1. asks for telemetry (GLOBAL_POSITION_INT, VFR_HUD at 10 Hz, MISSION_CURRENT at 2 Hz), timing each
+   COMMAND_LONG/COMMAND_ACK exchange (median: the command round trip ``rtt_cmd``), then times three
+   MISSION_REQUEST_LIST -> MISSION_COUNT exchanges (median: the mission round trip ``rtt_mis``);
+2. reads the flight parameters (roll limit, cruise airspeed, L1 period/damping); the home altitude
+   comes from GLOBAL_POSITION_INT (AMSL minus relative);
+3. watches the aircraft for ``state_window_s``: position, ground velocity, course rate (turn rate,
+   least-squares fit) and the vehicle clock's rate against the wall clock (a simulator may run
+   faster than real time);
 4. **predicts the pose at the moment the new mission becomes active** and plans from it (below);
 5. uploads, verifies by download, makes item 1 (ArduPilot; 0 on PX4) current and switches to AUTO;
 6. follows MISSION_CURRENT and the position until the loiter is captured (on the flown circle
-   within max(8 %, 5 m), course within 20 deg of the tangent in the planned direction, held for
-   5 s of vehicle time) or a timeout, recording everything to a .tlog;
+   within max(8 %, 5 m), course within 20 deg of the tangent in the planned direction, held for 5 s
+   of vehicle time) or a timeout, and by default on for the planned turns, recording a .tlog;
 7. hands the track to :func:`loiterpath.check.check_track` when that package is present.
 
-Latency model (wall seconds; all measured on this link, none guessed). An upload of ``n`` items is
+Latency model (wall seconds, every term measured on this link). An upload of ``n`` items is
 ``n + 1`` request/item round trips plus the ACK, its verifying download ``n + 2`` round trips, and
-the switch two command round trips (set current item, set mode), so from the last telemetry sample
-the new mission becomes active after::
+the switch two command round trips (set current item, set mode), so counted from the newest
+telemetry sample the new mission becomes active after::
 
-    T = t_since_sample + t_plan + (2 n + 3) * rtt + 2 * rtt
+    T = t_since_sample + t_plan + (2 n + 3) * rtt_mis + 2 * rtt_cmd
 
-where ``t_plan`` is the measured time of a first planning pass, ``rtt`` the measured median round
-trip and ``n`` the item count of that first plan. The caller may instead pass ``latency_s`` (for
-instance the previous run's measured ``FlyResult.actual_latency_s``). The vehicle-time horizon is
-``T * clock_rate``, plus ``lead_m / groundspeed`` (default 15 m): the plan deliberately starts that
-far ahead so that latency jitter leaves the aircraft just before the path's start, never past it (a
-path whose first arc begins behind the aircraft can be flown as a full extra circle). The pose is dead-reckoned over that horizon along a constant-curvature arc: the
-measured ground speed and course rate held constant (straight when the course rate is below
-0.5 deg/s). If the real upload runs so late that the aircraft is more than ``replan_m`` (default 0.8 x
-``lead_m``) further along than predicted (packet loss, a slow radio), the flow plans and uploads again from a new prediction
-(at most ``max_replans`` times) rather than start a path the aircraft has already passed.
+``t_plan`` is the measured time of a planning pass (a warm one), ``n`` the item count of a draft
+plan. The caller may pass ``latency_s`` instead (e.g. the previous run's measured
+``FlyResult.actual_latency_s``). The vehicle-time horizon is ``T * clock_rate`` plus
+``lead_m / groundspeed`` (default 15 m): the plan deliberately starts that far ahead so that
+latency jitter leaves the aircraft just before the path's start, never past it (a path whose first
+arc begins behind the aircraft can be flown as a full extra circle). The pose is dead-reckoned
+over the horizon along a constant-curvature arc: measured ground speed and course rate held
+constant (a straight line below 0.5 deg/s). Wind enters only through the measured ground
+velocity. If the real upload runs so late that the aircraft is more than ``replan_m`` (default
+0.8 x ``lead_m``) further along than predicted (packet loss, a slow radio), the flow plans and
+uploads again from a new prediction (at most ``max_replans`` times) rather than start a path the
+aircraft has already passed. The moment the vehicle acted on the switch is taken as the middle of
+the mode command's round trip; ``FlyResult`` reports it and the model's error at that moment.
+
+Caveat: on ArduPilot, ``MISSION_COUNT`` truncates the stored mission at once; a vehicle flying
+the old mission in AUTO keeps its current target during the (sub-second) upload, but a failed
+upload leaves a partial mission (reported as such).
 """
 
 from __future__ import annotations
@@ -154,12 +163,14 @@ def predict_pose(lat_deg: float, lon_deg: float, alt_rel_m: float, course_deg: f
                          horizon_s)
 
 
-def estimate_latency(rtt_s: float, items: int, plan_s: float, since_sample_s: float) -> LatencyEstimate:
-    """Model above: ``since_sample + plan + (2 n + 3) rtt + 2 rtt`` (wall seconds)."""
-    transfer = (2 * items + 3) * rtt_s
-    switch = 2 * rtt_s
-    return LatencyEstimate(rtt_s=rtt_s, items=items, plan_s=plan_s, transfer_s=transfer, switch_s=switch,
-                           total_s=since_sample_s + plan_s + transfer + switch, source="measured")
+def estimate_latency(rtt_mission_s: float, rtt_command_s: float, items: int, plan_s: float,
+                     since_sample_s: float) -> LatencyEstimate:
+    """The module's model: ``since + plan + (2 n + 3) rtt_mission + 2 rtt_command`` (wall seconds)."""
+    transfer = (2 * items + 3) * rtt_mission_s
+    switch = 2 * rtt_command_s
+    return LatencyEstimate(rtt_s=rtt_mission_s, items=items, plan_s=plan_s, transfer_s=transfer,
+                           switch_s=switch, total_s=since_sample_s + plan_s + transfer + switch,
+                           source="measured")
 
 
 def _wrap180(a: float) -> float:
@@ -378,10 +389,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 latency = LatencyEstimate(rtt_mis, n, t_plan, float(latency_s), 0.0,
                                           float(latency_s) + since, "given")
             else:
-                transfer = (2 * n + 3) * rtt_mis
-                switch = 2 * rtt_cmd
-                latency = LatencyEstimate(rtt_mis, n, t_plan, transfer, switch,
-                                          since + t_plan + transfer + switch, "measured")
+                latency = estimate_latency(rtt_mis, rtt_cmd, n, t_plan, since)
             (predicted, plan), t_plan = _timed(plan_from, state, latency.total_s)
             t_upload0 = time.monotonic()
             report_progress(2, 5, "uploading and verifying")
@@ -405,9 +413,9 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         t_cur = time.monotonic()
         lmission.set_current(link, 1 if plan.mission.has_home else 0)
         change = set_mode(link, "AUTO")
-        # The vehicle acts on a command about half a round trip before its ACK arrives; already in
-        # AUTO, setting the current item is what starts the new mission.
-        t_switch = (t_cur + time.monotonic()) / 2 if change.already else change.acked_s - rtt_cmd / 2
+        # The vehicle acts on a command about half way through its round trip; already in AUTO,
+        # setting the current item is what starts the new mission.
+        t_switch = (t_cur + change.sent_s) / 2 if change.already else (change.sent_s + change.acked_s) / 2
         actual_latency = t_switch - state.received_s
         start_vehicle = state.time_s + actual_latency * state.clock_rate
         after_switch = next_sample(change.confirmed_s)

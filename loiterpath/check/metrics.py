@@ -10,8 +10,8 @@ Phases of a track, in order:
   max(100 m, 2 rho) of the plan's start point, then the closest one in that approach; or given);
 - *transit*: from the start until the loiter capture (or, if it never captures, until it first
   enters the radius band, or the end of the track);
-- *loiter*: from capture until the track clearly leaves the circle
-  (| r - R | > max(0.5 R, 5 band)) or ends; when it never captures, from its first entry into the
+- *loiter*: from capture until the track clearly leaves the circle (| r - R | > max(0.5 R, 5 band)),
+  ending at its last sample in the radius band before that, or the end of the track; when it never captures, from its first entry into the
   radius band to the end, and only the samples within that distance of the circle are used for
   direction, radius, turns and altitude;
 - *after*: what follows the loiter (e.g. RTL).
@@ -173,7 +173,7 @@ class LoiterMetrics:
         return _clean_dict(self)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TrackSeries:
     """Per-sample arrays of the cleaned (time-ordered, de-duplicated) track, for plots.
 
@@ -191,7 +191,7 @@ class TrackSeries:
     phase: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Metrics:
     """All measurements of one track against one plan (``series`` is not serialised)."""
 
@@ -342,7 +342,13 @@ def compute_metrics(plan: Plan, track: Track, limits: Thresholds, start_time_s: 
     exit_tol = max(0.5 * R, 5.0 * limits.capture_band_m)
     if captured:
         away = np.flatnonzero(np.abs(r[i_loit:] - R) > exit_tol)
-        i_end = i_loit + int(away[0]) if away.size else n
+        if away.size:
+            # it left: the loiter ends at its last sample in the band before that
+            j = i_loit + int(away[0])
+            in_band = np.flatnonzero(np.abs(r[i_loit:j] - R) <= limits.capture_band_m)
+            i_end = i_loit + int(in_band[-1]) + 1
+        else:
+            i_end = n
     else:
         i_end = n  # not established: look at everything it did near the circle from then on
     i_tr_end = i_loit if i_loit is not None else n

@@ -108,7 +108,10 @@ def plot_report(plan: Plan, track: Track, report: Report, path: str | os.PathLik
     h = 0.53 * span
     ax_all.set_xlim(cx - h, cx + h)
     ax_all.set_ylim(cy - h, cy + h)
+    # the close-up: the circle, and the worst transit point when it is near (within 4 R)
     z = 2.0 * R
+    if tr.n_points and math.hypot(tr.worst_x_m, tr.worst_y_m) <= 4.0 * R:
+        z = max(z, 1.15 * max(abs(tr.worst_x_m), abs(tr.worst_y_m)))
     ax_zoom.set_xlim(-z, z)
     ax_zoom.set_ylim(-z, z)
     ax_all.set_title("whole flight", fontsize=10)

@@ -19,7 +19,7 @@ REPORT_FORMAT = "loiterpath-check-report"
 REPORT_VERSION = 1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Report:
     """The result of a check: measurements, resolved thresholds, one verdict per criterion.
 

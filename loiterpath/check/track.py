@@ -48,9 +48,11 @@ def _arr(v: Any, name: str, n: Optional[int]) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Track:
     """A flown track: samples in recording order (see the module docstring for units and frames).
+
+    Holds numpy arrays (read-only), so instances compare by identity.
 
     ``heading_deg``, ``groundspeed_ms`` and ``alt_amsl_m`` are optional (None when the source does
     not carry them). ``source`` names where the samples came from; ``notes`` records what the reader

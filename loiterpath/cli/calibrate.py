@@ -11,12 +11,14 @@ examples:
   loiterpath calibrate --track flight.tlog -o loiter-model.json
   loiterpath calibrate --track flight.bin --plan plan.json -o loiter-model.json
   loiterpath calibrate --track a.tlog --track b.tlog --commanded 80 120 --centre -35.3632,149.1652 -o m.json
+  loiterpath calibrate --connect udpin:0.0.0.0:14550 --duration 900 --save-tlog cal.tlog -o loiter-model.json
 
 Where the commanded radii come from, first found: --commanded; the loiter items (MISSION_ITEM_INT in a
 .tlog, CMD in a .bin) recorded in the log(s); the plan's commanded radius. The centre: --centre, the
 loiter items, or the plan's sensor. Fly at least one full steady turn at each radius (two or three
 radii fit gain and offset; one radius fits the offset only). The output is the model file the
-planner reads. Live calibration on a connection is not implemented yet: record a .tlog and use it.
+planner reads. Live (--connect): the vehicle flies its own mission (nothing is commanded); its
+mission is downloaded for the loiter items and positions are recorded for --duration seconds.
 """
 
 
@@ -26,8 +28,12 @@ def register(subparsers) -> None:
         description="Find the steady loiters in a flight log, compare the flown radius with the commanded\n"
                     "one at the flight's altitude and speed, fit the loiter model (gain, offset), write it.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--track", required=True, action="append", metavar="FILE",
+    p.add_argument("--track", action="append", metavar="FILE",
                    help="flight.tlog, flight.bin or track.csv (repeat for several flights)")
+    p.add_argument("--connect", metavar="URL", help="record live from a vehicle instead (e.g. udpin:0.0.0.0:14550)")
+    p.add_argument("--duration", type=float, default=600.0, metavar="S",
+                   help="live: seconds to record (default 600)")
+    p.add_argument("--save-tlog", metavar="FILE.tlog", help="live: also save what was received")
     p.add_argument("--plan", metavar="PLAN.json", help="the plan that was flown (centre, commanded radius, circle)")
     p.add_argument("--commanded", type=float, nargs="+", metavar="M", help="commanded loiter radii (m) flown")
     p.add_argument("--centre", "--center", metavar="LAT,LON", help="loiter centre (degrees)")
@@ -50,13 +56,34 @@ def _centre(text: str) -> tuple[float, float]:
     return lat, lon
 
 
+def _record(args):
+    from ..check.live import record_live
+    from ..link import connect
+    from ..progress import TerminalProgress
+
+    if not (args.duration > 0):
+        raise InputError(f"--duration must be > 0 s, got {args.duration:g}")
+    progress = TerminalProgress(quiet=args.quiet)
+    link = connect(args.connect)
+    try:
+        log = record_live(link, args.duration, tlog_path=args.save_tlog, progress=progress)
+    finally:
+        progress.close()
+        link.close()
+    return log
+
+
 def run(args) -> int:
     from ..check.calibrate import LoiterTarget, calibrate, targets_from_log
     from ..check.track import read_log
     from .check import load_plan
 
     plan = load_plan(args.plan) if args.plan else None
-    logs = [read_log(p) for p in args.track]
+    if not args.track and not args.connect:
+        raise InputError("give --track FILE (one or more) or --connect URL")
+    logs = [read_log(p) for p in (args.track or [])]
+    if args.connect:
+        logs.append(_record(args))
     log_targets = [t for log in logs for t in targets_from_log(log)]
     if args.commanded:
         if any(c <= 1.0 for c in args.commanded):

@@ -53,6 +53,12 @@ class _ScalarOps:
     def pos(x):
         return x if x > 0.0 else 0.0
 
+    @staticmethod
+    def wrap(a):
+        if a < 0.0:
+            a = a + TWO_PI
+        return 0.0 if a < ARC_SNAP or a > TWO_PI - ARC_SNAP else a
+
 
 class _VectorOps:
     """Array operations (numpy), same semantics as :class:`_ScalarOps` element by element."""
@@ -67,6 +73,11 @@ class _VectorOps:
     @staticmethod
     def pos(x):
         return np.where(x > 0.0, x, 0.0)
+
+    @staticmethod
+    def wrap(a):
+        a = np.where(a < 0.0, a + TWO_PI, a)
+        return np.where((a < ARC_SNAP) | (a > TWO_PI - ARC_SNAP), 0.0, a)
 
 
 SCALAR = _ScalarOps()
@@ -93,9 +104,7 @@ def _put(idx, n, cands):
 def arc_angle(ops, s, ax, ay, bx, by):
     """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; near-0 and
     near-2*pi results are snapped to 0."""
-    a = ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by)
-    a = ops.where(a < 0.0, a + TWO_PI, a)
-    return ops.where((a < ARC_SNAP) | (a > TWO_PI - ARC_SNAP), 0.0, a)
+    return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by))
 
 
 def turn_center(px, py, hx, hy, rho, s):
@@ -162,8 +171,14 @@ def csc_finish(ops, ok, a, arc1, rho, last, tau, bsg, tol):
         ang = math.pi - g if bsg > 0 else math.pi + g
     straight = bsg * m - a
     ok = ok & (straight >= -tol) & (K >= rho - tol)
-    straight = ops.where(straight > tol, straight, 0.0)
     arc3 = rho * ang
+    if ops.scalar:
+        if not ok:
+            return (INF, 0.0, 0.0, 0.0)
+        if straight <= tol:
+            straight = 0.0
+        return (arc1 + straight + arc3, arc1, straight, arc3)
+    straight = ops.where(straight > tol, straight, 0.0)
     return (ops.where(ok, arc1 + straight + arc3, INF), arc1, straight, arc3)
 
 
@@ -304,6 +319,18 @@ def integrate(ops, px, py, th, rho, kinds, lengths):
     """End pose (x, y, theta) after segments of turn signs ``kinds`` (+1 L, -1 R, 0 S) and
     ``lengths`` (m) from (px, py, th)."""
     x, y = px, py
+    if ops.scalar:
+        for s, ln in zip(kinds, lengths):
+            if s == 0:
+                x = x + ln * ops.cos(th)
+                y = y + ln * ops.sin(th)
+                th = th + s * ln / rho
+            else:
+                th2 = th + s * ln / rho
+                x = x + s * rho * (ops.sin(th2) - ops.sin(th))
+                y = y - s * rho * (ops.cos(th2) - ops.cos(th))
+                th = th2
+        return x, y, th
     for s, ln in zip(kinds, lengths):
         ks = ops.where(s == 0, 1.0, s)
         th2 = th + s * ln / rho
@@ -341,71 +368,83 @@ def _code(s: float) -> int:
 
 
 def plan(sigmas: tuple[float, ...]) -> list[tuple]:
-    """Families to evaluate, in order: (name, params, n_candidates, codes, sigma)."""
+    """Families to evaluate, in order: (name, params, outputs); ``outputs`` lists, for each
+    candidate slot, (index into the family's candidates, segment codes, sigma). A CSC family's
+    candidates depend on sigma only through tau = s3*sigma, so one evaluation serves both
+    circulations (with last arcs of opposite turns)."""
     out: list[tuple] = []
     for sg in sigmas:
-        out.append(("empty", (), 1, (0, 0, 0), sg))
+        out.append(("empty", (sg,), [(0, (0, 0, 0), sg)]))
     for sg in sigmas:
         for s in (1.0, -1.0):
-            out.append(("arc", (s,), 1, (_code(s), 0, 0), sg))
+            out.append(("arc", (s, sg), [(0, (_code(s), 0, 0), sg)]))
     for sg in sigmas:
         for s1 in (1.0, -1.0):
-            out.append(("cc", (s1,), 2, (_code(s1), _code(-s1), 0), sg))
+            out.append(("cc", (s1, sg), [(i, (_code(s1), _code(-s1), 0), sg) for i in range(2)]))
+    for s1 in (1.0, -1.0):
+        for asg in (1.0, -1.0):
+            outs = [(2 * j + i, (_code(s1), 3, _code(tau * sg)), sg)
+                    for j, tau in enumerate((-1.0, 1.0)) for i in range(2) for sg in sigmas]
+            out.append(("csc", (s1, asg), outs))
     for sg in sigmas:
         for s1 in (1.0, -1.0):
-            for asg in (1.0, -1.0):
-                for s3 in (1.0, -1.0):
-                    out.append(("csc", (s1, asg, s3), 2, (_code(s1), 3, _code(s3)), sg))
-    for sg in sigmas:
-        for s1 in (1.0, -1.0):
-            out.append(("ccc", (s1,), 4, (_code(s1), _code(-s1), _code(s1)), sg))
+            out.append(("ccc", (s1, sg), [(i, (_code(s1), _code(-s1), _code(s1)), sg) for i in range(4)]))
     return out
 
 
-def family_needed(name: str, params: tuple, sigma: float, R1, r, rho, tol):
-    """Necessary condition (bool or bool array) for a family to have any candidate: used to skip
-    work, never to decide optimality."""
+def ccc_floor(rho):
+    """A CCC path can only be optimal if longer than pi*rho: it is then also a shortest path to
+    its own arrival pose, and the middle arc of an optimal CCC Dubins path exceeds pi (Dubins,
+    1957). The solvers skip CCC when a shorter candidate is already known."""
+    return math.pi * rho
+
+
+def family_needed(name: str, params: tuple, R1, r, rho, tol):
+    """Necessary condition (bool array) for a family to have any candidate, or None: used by the
+    batch solver to skip rows, never to decide optimality."""
     if name == "cc":
-        K = abs(r + params[0] * sigma * rho)
+        K = abs(r + params[0] * params[1] * rho)
         return (R1 <= K + 2.0 * rho + tol) & (R1 >= abs(K - 2.0 * rho) - tol)
     if name == "ccc":
-        K = abs(r - params[0] * sigma * rho)
+        K = abs(r - params[0] * params[1] * rho)
         return abs(R1 - K) <= 4.0 * rho + tol
     if name == "arc":
-        K = abs(r - params[0] * sigma * rho)
+        K = abs(r - params[0] * params[1] * rho)
         return abs(R1 - K) <= tol
     return None
 
 
-def evaluate(ops, name: str, params: tuple, sigma: float, ctx: dict) -> list[tuple]:
+def evaluate(ops, name: str, params: tuple, ctx: dict) -> list[tuple]:
     """Candidates of one family; ``ctx`` holds px, py, hx, hy, r, rho, tol and per turn sign s
-    the start circle ("c1", s) -> (c1x, c1y, R1); CSC line results are cached in it."""
+    the start circle ("c1", s) -> (c1x, c1y, R1); CSC partial results are cached in it."""
     hx, hy, r, rho, tol = ctx["hx"], ctx["hy"], ctx["r"], ctx["rho"], ctx["tol"]
+    if name == "csc":
+        s1, asg = params
+        c1x, c1y, R1 = ctx[("c1", s1)]
+        ok, a, arc1 = csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol)
+        if ops.scalar and not ok:
+            return _NONE4
+        out = []
+        for tau in (-1.0, 1.0):
+            last = ctx.get(("last", tau))
+            if last is None:
+                last = csc_last(ops, r, rho, tau)
+                ctx[("last", tau)] = last
+            out.append(csc_finish(ops, ok, a, arc1, rho, last, tau, -1.0, tol))
+            out.append(csc_finish(ops, ok, a, arc1, rho, last, tau, 1.0, tol))
+        return out
     if name == "empty":
-        return empty(ops, ctx["px"], ctx["py"], hx, hy, r, sigma, tol)
-    s1 = params[0]
+        return empty(ops, ctx["px"], ctx["py"], hx, hy, r, params[0], tol)
+    s1, sigma = params
     c1x, c1y, R1 = ctx[("c1", s1)]
     if name == "arc":
         return single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
     if name == "cc":
         return cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
-    if name == "ccc":
-        return ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
-    _, asg, s3 = params
-    key = ("line", s1, asg)
-    line = ctx.get(key)
-    if line is None:
-        line = csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol)
-        ctx[key] = line
-    ok, a, arc1 = line
-    if ops.scalar and not ok:
-        return [(INF, 0.0, 0.0, 0.0)] * 2
-    tau = s3 * sigma
-    last = ctx.get(("last", tau))
-    if last is None:
-        last = csc_last(ops, r, rho, tau)
-        ctx[("last", tau)] = last
-    return [csc_finish(ops, ok, a, arc1, rho, last, tau, bsg, tol) for bsg in (-1.0, 1.0)]
+    return ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol)
+
+
+_NONE4 = [(INF, 0.0, 0.0, 0.0)] * 4
 
 
 def context(ops, px, py, hx, hy, r, rho, tol) -> dict:
@@ -424,5 +463,5 @@ def tolerances(ops, x0, y0, cx, cy, px, py, r, rho):
     scale = ops.where(d > r, d, r)
     scale = ops.where(scale > rho, scale, rho)
     mag = abs(x0) + abs(y0) + abs(cx) + abs(cy)
-    rnd = 8.0 * 2.220446049250313e-16 * mag
+    rnd = 2.0 * 2.220446049250313e-16 * mag
     return scale, TOL_REL * scale + rnd, VERIFY_REL * scale + 10.0 * rnd

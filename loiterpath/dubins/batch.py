@@ -25,6 +25,10 @@ _WORDS = np.array(
 _SIGN = np.array(fam.CODE_SIGN)
 
 
+def _infs(n: int) -> np.ndarray:
+    return np.full(n, np.inf)
+
+
 @dataclass(frozen=True)
 class BatchPaths:
     """Shortest paths of a batch: ``length`` (N,) m, ``word`` (N,) str, ``segment_lengths`` (N, 3) m
@@ -60,22 +64,28 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     scale, tol, vtol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     Ls, segs, codes, sigmas = [], [], [], []
-    for name, params, m, code, sigma in _PLANS[direction]:
-        need = fam.family_needed(name, params, sigma, ctx[("c1", params[0])][2] if params else 0.0,
-                                 r, rho, tol)
+    best = None
+    for name, params, outputs in _PLANS[direction]:
+        need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol) \
+            if name in ("arc", "cc", "ccc") else None
+        if name == "ccc":
+            if best is None:
+                best = np.min(np.array(Ls), axis=0)
+            need = need & (best > fam.ccc_floor(rho))
         if need is None:
-            cands = fam.evaluate(ops, name, params, sigma, ctx)
+            found = fam.evaluate(ops, name, params, ctx)
         else:
+            m = 1 + max(o[0] for o in outputs)
             idx = np.flatnonzero(need)
-            cands = [(np.full(n, np.inf), np.zeros(n), np.zeros(n), np.zeros(n)) for _ in range(m)]
             if idx.size:
                 sub = {key: (tuple(v[idx] for v in val) if isinstance(key, tuple) else val[idx])
                        for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
-                for full, part in zip(cands, fam.evaluate(ops, name, params, sigma, sub)):
-                    for arr, vals in zip(full, part):
-                        arr[idx] = vals
-        for L, a1, a2, a3 in cands:
-            Ls.append(np.broadcast_to(L, (n,)))
+                found = fam._put(idx, n, fam.evaluate(ops, name, params, sub))
+            else:
+                found = [(_infs(n), 0.0, 0.0, 0.0)] * m
+        for i, code, sigma in outputs:
+            L, a1, a2, a3 = found[i]
+            Ls.append(L)
             segs.append((a1, a2, a3))
             codes.append(code)
             sigmas.append(sigma)

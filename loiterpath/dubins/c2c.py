@@ -12,8 +12,10 @@ cheaply from a table of arrival angles.
 Numerical traps handled here:
 
 * a turn angle that should be 0 but comes out as ``2*pi - 1e-15`` (a spurious full loop): angles
-  are reduced modulo ``2*pi`` with a small shift so that values within ``_SNAP`` below ``2*pi``
-  become (almost) 0;
+  are reduced modulo ``2*pi`` with a small shift so that values within a tolerance below ``2*pi``
+  become (almost) 0. The tolerance is 1e-12 rad, or the rounding level of the coordinates
+  (16 eps * |coordinate| / rho) when that is larger: at mission scale (1e5 m) a goal cannot be
+  placed on a turn circle more exactly than that;
 * square-root / arcsine arguments just outside their domain (tangent turn circles): clipped
   within a tolerance, declared infeasible beyond it;
 * coincident turn circles (``|v| = 0``, e.g. the goal on the start's turn circle): the direction
@@ -268,6 +270,85 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool, snap=_SNAP, dom=
         tot[bad] = np.inf
 
     return totals, segs
+
+
+def _min_words(vll, vrr, vlr, vrl, th0, th1, snap=_SNAP, dom=_DOMAIN) -> np.ndarray:
+    """Shortest of the six words (units of rho) for each element: the same formulas as
+    :func:`_words_vector`, reduced on the fly (no per-word storage; LSL/LRL share ``vll``'s norm
+    and angle, RSR/RLR ``vrr``'s). Used by DBM, which needs only the minimum.
+    """
+    best = None
+
+    # LSL and LRL share vll; RSR and RLR share vrr.
+    for (vx, vy), same_l in ((vll, True), (vrr, False)):
+        d = np.hypot(vx, vy)
+        g = np.arctan2(vy, vx)
+        # CSC, same side: psi = g
+        if same_l:
+            t = _mod_v(g - th0, snap)
+            q = _mod_v(th1 - g, snap)
+        else:
+            t = _mod_v(th0 - g, snap)
+            q = _mod_v(g - th1, snap)
+        tot = t + q
+        tot += d
+        zero = d < snap
+        if zero.any():
+            single = _mod_v(np.broadcast_to((th1 - th0) if same_l else (th0 - th1), d.shape).copy(), snap)
+            tot = np.where(zero, single, tot)
+        best = tot if best is None else np.minimum(best, tot, out=best)
+        # CCC on the same pair of circles (only when some pair is close enough)
+        h = d * 0.25
+        feas = h <= 1.0 + dom
+        if not feas.any():
+            continue
+        np.minimum(h, 1.0, out=h)
+        p = np.arcsin(h, out=h)
+        p *= -2.0
+        p += TWO_PI
+        if same_l:  # LRL
+            t = g - th0
+            t += 0.5 * p
+            _mod_v(t, snap)
+            q = th1 - th0
+            q = q - t
+        else:  # RLR
+            t = th0 - g
+            t += 0.5 * p
+            _mod_v(t, snap)
+            q = th0 - th1
+            q = q - t
+        q += p
+        _mod_v(q, snap)
+        _mod_v(p, snap)
+        tot = t + p
+        tot += q
+        np.copyto(tot, np.inf, where=~feas)
+        np.minimum(best, tot, out=best)
+
+    # LSR (start left, goal right) and RSL (start right, goal left)
+    for (vx, vy), left in ((vlr, True), (vrl, False)):
+        d2 = vx * vx
+        d2 += vy * vy
+        feas = d2 >= 4.0 * (1.0 - dom)
+        d2 -= 4.0
+        np.maximum(d2, 0.0, out=d2)
+        p = np.sqrt(d2, out=d2)
+        if left:
+            psi = np.arctan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
+            t = _mod_v(psi - th0, snap)
+            q = _mod_v(psi - th1, snap)
+        else:
+            psi = np.arctan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
+            t = _mod_v(th0 - psi, snap)
+            q = _mod_v(th1 - psi, snap)
+        tot = t + q
+        tot += p
+        np.copyto(tot, np.inf, where=~feas)
+        np.minimum(best, tot, out=best)
+    return best
+
+
 
 
 def _choose(totals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

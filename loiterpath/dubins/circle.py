@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from . import _families as fam
 from . import _inputs
 from .path import DubinsPath, Segment
@@ -19,6 +21,32 @@ from .path import DubinsPath, Segment
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _DIRECTION = {1.0: "ccw", -1.0: "cw"}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
+
+
+_NUMBER = (float, int)
+
+
+def _fast_floats(start, center, radius, turn_radius):
+    """The seven numbers when the inputs are plain, valid Python numbers/sequences, else None (the
+    caller then validates with :mod:`._inputs`, which names the bad argument)."""
+    if isinstance(start, np.ndarray):
+        start = start.tolist()
+    if isinstance(center, np.ndarray):
+        center = center.tolist()
+    if not (isinstance(start, (tuple, list)) and len(start) == 3 and isinstance(center, (tuple, list))
+            and len(center) == 2):
+        return None
+    vals = (*start, *center, radius, turn_radius)
+    for v in vals:
+        if type(v) not in _NUMBER and not isinstance(v, np.floating):
+            return None
+    vals = tuple(float(v) for v in vals)
+    for v in vals:
+        if not math.isfinite(v):
+            return None
+    if not (vals[5] > 0.0 and vals[6] > 0.0):
+        return None
+    return vals
 
 
 def _solve(x0, y0, th0, cx, cy, r, rho, direction):
@@ -31,14 +59,22 @@ def _solve(x0, y0, th0, cx, cy, r, rho, direction):
     scale, tol, vtol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     cands = []
-    for name, params, n, codes, sigma in _PLANS[direction]:
-        need = fam.family_needed(name, params, sigma, ctx[("c1", params[0])][2] if params else 0.0,
-                                 r, rho, tol)
-        if need is False:
-            continue
-        for L, a1, a2, a3 in fam.evaluate(ops, name, params, sigma, ctx):
-            if L < fam.INF:
-                cands.append((L, sigma, codes, (a1, a2, a3)))
+    best = fam.INF
+    ccc_floor = fam.ccc_floor(rho)
+    for name, params, outputs in _PLANS[direction]:
+        if name != "csc" and name != "empty":
+            if name == "ccc" and best <= ccc_floor:
+                continue
+            need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol)
+            if not need:
+                continue
+        found = fam.evaluate(ops, name, params, ctx)
+        for i, codes, sigma in outputs:
+            cand = found[i]
+            if cand[0] < fam.INF:
+                cands.append((cand[0], sigma, codes, cand[1:]))
+                if cand[0] < best:
+                    best = cand[0]
     while cands:
         lmin = min(c[0] for c in cands)
         thr = lmin + fam.TIE_REL * (lmin + scale)
@@ -59,11 +95,15 @@ def shortest_path_to_circle(start, center, radius, turn_radius, direction: str =
 
     Raises ValueError (naming the argument) on bad input.
     """
-    x0, y0, th0 = _inputs.pose("start", start)
-    cx, cy = _inputs.point("center", center)
-    r = _inputs.positive("radius", radius)
-    rho = _inputs.positive("turn_radius", turn_radius)
-    direction = _inputs.direction(direction)
+    vals = _fast_floats(start, center, radius, turn_radius)
+    if vals is None or direction not in _SIGMAS:
+        x0, y0, th0 = _inputs.pose("start", start)
+        cx, cy = _inputs.point("center", center)
+        r = _inputs.positive("radius", radius)
+        rho = _inputs.positive("turn_radius", turn_radius)
+        direction = _inputs.direction(direction)
+    else:
+        x0, y0, th0, cx, cy, r, rho = vals
     sigma, codes, segs = _solve(x0, y0, th0, cx, cy, r, rho, direction)
     segments = tuple(Segment(fam.CODE_KIND[c], ln) for c, ln in zip(codes, segs) if c and ln > 0.0)
     return DubinsPath(start=(x0, y0, th0), segments=segments, turn_radius=rho,

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from . import _inputs
-from .c2c import _DOMAIN, _EPS, _SNAP, TWO_PI, _mod_v, shortest_path
+from .c2c import _DOMAIN, _EPS, _SNAP, TWO_PI, _min_words, shortest_path
 from .path import DubinsPath
 
 __all__ = ["dbm_path_to_circle", "dbm_lengths_to_circle"]
@@ -62,86 +62,19 @@ def _min_lengths(ex, ey, rr, th0, ux, uy, th1, sigma, snap, dom):
     c0, s0 = np.cos(th0), np.sin(th0)
     kl = rr + sigma  # (n, M)
     kr = rr - sigma
-    axl, ayl = ex + s0, ey - c0  # goal-centre offsets seen from the start's left centre
-    axr, ayr = ex - s0, ey + c0  # ... from the start's right centre
-    best = None
-
-    # LSL and LRL share vll; RSR and RLR share vrr.
-    for ax, ay, k, same_l in ((axl, ayl, kl, True), (axr, ayr, kr, False)):
-        vx = k * ux
-        vx += ax
-        vy = k * uy
-        vy += ay
-        d = np.hypot(vx, vy)
-        g = np.arctan2(vy, vx)
-        # CSC, same side: psi = g
-        if same_l:
-            t = _mod_v(g - th0, snap)
-            q = _mod_v(th1 - g, snap)
-        else:
-            t = _mod_v(th0 - g, snap)
-            q = _mod_v(g - th1, snap)
-        tot = t + q
-        tot += d
-        zero = d < snap
-        if zero.any():
-            single = _mod_v(np.broadcast_to((th1 - th0) if same_l else (th0 - th1), d.shape).copy(), snap)
-            tot = np.where(zero, single, tot)
-        best = tot if best is None else np.minimum(best, tot, out=best)
-        # CCC on the same pair of circles (only when some pair is close enough)
-        h = d * 0.25
-        feas = h <= 1.0 + dom
-        if not feas.any():
-            continue
-        np.minimum(h, 1.0, out=h)
-        p = np.arcsin(h, out=h)
-        p *= -2.0
-        p += TWO_PI
-        if same_l:  # LRL
-            t = g - th0
-            t += 0.5 * p
-            _mod_v(t, snap)
-            q = th1 - th0
-            q = q - t
-        else:  # RLR
-            t = th0 - g
-            t += 0.5 * p
-            _mod_v(t, snap)
-            q = th0 - th1
-            q = q - t
-        q += p
-        _mod_v(q, snap)
-        _mod_v(p, snap)
-        tot = t + p
-        tot += q
-        np.copyto(tot, np.inf, where=~feas)
-        np.minimum(best, tot, out=best)
-
-    # LSR (start left, goal right) and RSL (start right, goal left)
-    for ax, ay, k, left in ((axl, ayl, kr, True), (axr, ayr, kl, False)):
-        vx = k * ux
-        vx += ax
-        vy = k * uy
-        vy += ay
-        d2 = vx * vx
-        d2 += vy * vy
-        feas = d2 >= 4.0 * (1.0 - dom)
-        d2 -= 4.0
-        np.maximum(d2, 0.0, out=d2)
-        p = np.sqrt(d2, out=d2)
-        if left:
-            psi = np.arctan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
-            t = _mod_v(psi - th0, snap)
-            q = _mod_v(psi - th1, snap)
-        else:
-            psi = np.arctan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
-            t = _mod_v(th0 - psi, snap)
-            q = _mod_v(th1 - psi, snap)
-        tot = t + q
-        tot += p
-        np.copyto(tot, np.inf, where=~feas)
-        np.minimum(best, tot, out=best)
-    return best
+    glx, gly = kl * ux, kl * uy  # goal's left centre minus the circle centre
+    grx, gry = kr * ux, kr * uy
+    axl, ayl = ex + s0, ey - c0  # circle centre seen from the start's left turn centre
+    axr, ayr = ex - s0, ey + c0  # ... from the start's right turn centre
+    glx_l = glx + axl
+    gly_l = gly + ayl
+    grx_r = grx + axr
+    gry_r = gry + ayr
+    grx += axl  # goal right - start left
+    gry += ayl
+    glx += axr  # goal left - start right
+    gly += ayr
+    return _min_words((glx_l, gly_l), (grx_r, gry_r), (grx, gry), (glx, gly), th0, th1, snap, dom)
 
 
 def _prepare(starts, centers, radii, turn_radii):

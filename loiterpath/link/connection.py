@@ -15,7 +15,9 @@ telemetry recorder uses this), and the vehicle's latest HEARTBEAT and STATUSTEXT
 from __future__ import annotations
 
 import collections
+import contextlib
 import hashlib
+import io
 import logging
 import re
 import time
@@ -281,19 +283,28 @@ def _force_mavlink2(conn, source_system: int, source_component: int) -> None:
 
 
 def open_connection(url: str, *, source_system: int = 255, source_component: int = 190,
-                    baud: int = 115200):
-    """Open a pymavlink connection (MAVLink 2 forced) without waiting for anything."""
+                    baud: int = 115200, connect_timeout_s: float = 3.0):
+    """Open a pymavlink connection (MAVLink 2 forced) without waiting for anything.
+
+    A ``tcp:`` connection is tried about every 0.5 s for ``connect_timeout_s``. pymavlink's own
+    console output while opening is captured and logged (library code does not print).
+    """
     if not isinstance(url, str) or not url.strip():
         raise InputError("connection string is empty (e.g. udpin:127.0.0.1:14550 or tcp:127.0.0.1:5760)")
     if not (1 <= source_system <= 255 and 0 <= source_component <= 255):
         raise InputError("source_system must be 1..255 and source_component 0..255")
+    chatter = io.StringIO()
     try:
-        conn = mavutil.mavlink_connection(url, baud=baud, source_system=source_system,
-                                          source_component=source_component, autoreconnect=False)
-    except (OSError, ValueError) as exc:
+        with contextlib.redirect_stdout(chatter):
+            conn = mavutil.mavlink_connection(url, baud=baud, source_system=source_system,
+                                              source_component=source_component, autoreconnect=False,
+                                              retries=max(1, int(connect_timeout_s / 0.5)),
+                                              reconnect_delay=0.5)
+    except Exception as exc:  # OSError, ValueError, and bare exceptions pymavlink raises for devices
         raise ConnectionFailed(f"cannot open {url}: {exc}") from exc
-    except Exception as exc:  # pymavlink raises bare exceptions for some device errors
-        raise ConnectionFailed(f"cannot open {url}: {exc}") from exc
+    finally:
+        if chatter.getvalue().strip():
+            log.debug("pymavlink: %s", chatter.getvalue().strip())
     _force_mavlink2(conn, source_system, source_component)
     return conn
 
@@ -312,7 +323,8 @@ def connect(url: str, *, timeout_s: float = 10.0, source_system: int = 255,
     if not (timeout_s > 0):
         raise InputError(f"timeout must be > 0 s, got {timeout_s!r}")
     key = signing_key_bytes(signing_key) if signing_key is not None else None
-    conn = open_connection(url, source_system=source_system, source_component=source_component, baud=baud)
+    conn = open_connection(url, source_system=source_system, source_component=source_component, baud=baud,
+                           connect_timeout_s=min(timeout_s, 3.0))
     if key is not None:
         conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=None, link_id=0)
     provisional = Link(conn, VehicleInfo(0, 0, "other", 0, 0), url=url, signed=key is not None)

@@ -12,6 +12,8 @@ retries, after which the operation is abandoned):
   error there); give up once nothing useful arrived for ``timeout_s * (retries + 1)``;
 - ``MISSION_ACK(INVALID_SEQUENCE)`` during an upload is recoverable (ArduPilot sends it for a
   duplicate item and keeps the upload open); every other error code ends it with :class:`Rejected`.
+  On ArduPilot, an INVALID_SEQUENCE answering an item we re-sent after a timeout means the vehicle
+  already holds it and waits for the next one, whose request was lost: that one is sent at once.
 
 An upload is reported successful only after a download reads the same mission back within the
 tolerances of the autopilot's storage (:func:`compare_missions`); otherwise :class:`MissionMismatch`.
@@ -296,13 +298,14 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
     item_timeout_s = min(item_timeout_s, timeout_s)
     stall_limit = timeout_s * (retries + 1)
     messages = [item_to_message(link, it, i) for i, it in enumerate(mission.items)]
-    answered: set[int] = set()
+    answered: set[int] = set()  # seqs sent at least once (on request, or after INVALID_SEQUENCE)
     requests = repeats = resent = 0
     count_tries = 0
     got_request = False
     ack_received = False
     last_sent: Optional[int] = None
     resends_of_last = 0
+    probing: Optional[int] = None  # the item re-sent after a timeout, until the vehicle reacts
     notes: list[str] = []
     t0 = time.monotonic()
 
@@ -341,6 +344,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                 link.send(messages[last_sent])
                 resends_of_last += 1
                 resent += 1
+                probing = last_sent
             next_resend = now + item_timeout_s
             continue
         mtype = msg.get_type()
@@ -354,6 +358,17 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                 continue
             if code == MAV_MISSION_INVALID_SEQUENCE:
                 log.debug("vehicle reported an out-of-sequence item (recoverable)")
+                nxt = None if probing is None else probing + 1
+                probing = None
+                if (link.autopilot == "ardupilot" and nxt is not None and nxt < count - 1
+                        and nxt not in answered):
+                    # ArduPilot stores items strictly in order and answers a re-sent item it already
+                    # holds with INVALID_SEQUENCE: it is waiting for the next one (whose request was
+                    # lost). Send that one now instead of waiting for its ~1 s re-request. Never the
+                    # last item: an item after a finished upload is an internal error there.
+                    link.send(messages[nxt])
+                    answered.add(nxt)
+                    resent += 1
                 continue
             where = (f"at item {last_sent}" if got_request else "in reply to MISSION_COUNT")
             partial = _partial(link, got_request or count_tries > 0)
@@ -363,6 +378,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                            seq=last_sent if got_request else None,
                            mission_may_be_partial=partial, mission_note=partial)
         seq = int(msg.seq)
+        probing = None
         if seq >= count:
             log.warning("vehicle requested item %d of a %d-item upload; ignored", seq, count)
             continue

@@ -11,7 +11,11 @@ Encodings (``docs/encodings.md`` has the reasoning):
     Each turn of the path is a ``NAV_LOITER_TURNS`` with 0 turns around the arc's centre, radius
     commanded so that the *flown* radius is the planned turn radius (by the loiter model),
     direction from the turn (R = clockwise = positive), param4 = 1 so the leg after it is tracked
-    from where the aircraft leaves the circle. A straight is a ``NAV_WAYPOINT`` at its end. How
+    from where the aircraft leaves the circle. A straight is a ``NAV_WAYPOINT`` at its end, with
+    an explicit acceptance radius (param2) of half a second of flight: ArduPlane's automatic one
+    (``min(WP_RADIUS, L1)`` scaled by the turn, 50-80 m before a 90 deg turn to the next loiter's
+    centre) can start the loiter more than 3 commanded radii from its centre, and then ArduPlane
+    flies towards the centre before circling (``Plane::update_loiter_update_nav``). How
     ArduPlane (master, 2025: ArduPlane/commands_logic.cpp ``verify_loiter_turns``, mode_loiter.cpp
     ``isHeadingLinedUp``) leaves a 0-turn LOITER_TURNS: once on the circle and past a first sliver
     of angle, it projects the aircraft onto the circle it steers to (the commanded radius times
@@ -22,7 +26,7 @@ Encodings (``docs/encodings.md`` has the reasoning):
     * arc followed by a straight: the next item is the straight's end, and the exit comes where
       the tangent points at it, a few degrees before the arc's end (the nav circle is smaller than
       the flown one) plus up to the 10 deg tolerance; the straight to the same point then cuts
-      the corner by 1-3 m;
+      the corner by about 1 m on long straights, up to 4 m on straights shorter than the radius;
     * arc followed by another arc (CCC and CC junctions) or ending the path: pointing at the next
       loiter's centre would exit 60 deg early, so an *exit marker* ``NAV_WAYPOINT`` follows the
       loiter: on (just inside) the nav circle, ``EXIT_LEAD_DEG`` (10 deg, the tolerance) plus the
@@ -57,12 +61,14 @@ from .items import (
     MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     Mission, MissionItem,
 )
-from .loiter_model import LoiterModel
 from .quantize import quantize_acceptance_radius, quantize_loiter_turns
 from .sampling import Sampling
 
 ENCODINGS = ("arcs", "waypoints")
-#: The encoding that flies closest to the plan, per autopilot (docs/encodings.md).
+#: The encoding that flies closest to the plan, per autopilot (docs/encodings.md): on ArduPlane
+#: SITL ``arcs`` tracked six routes within 2-8 m RMS where 25 m waypoints missed by 9-34 m (its L1
+#: loop steers along the current leg and cannot follow short legs round tight turns, but its loiter
+#: controller follows a circle); PX4 has no 0-turn LOITER_TURNS, so it gets ``waypoints``.
 DEFAULT_ENCODING = {"ardupilot": "arcs", "px4": "waypoints"}
 AFTER = ("loiter", "rtl")
 #: ArduPlane's loiter-exit heading tolerance on the first circle (deg).
@@ -70,6 +76,11 @@ EXIT_LEAD_DEG = 10.0
 #: The exit marker sits this fraction inside the nav circle, so it stays inside ArduPlane's own
 #: nav circle even when its EAS2TAS differs from ISA by a few per cent (inside branch of the test).
 EXIT_MARKER_INSET = 0.03
+#: A straight's end hands over to the next arc loiter within this many commanded radii of its
+#: centre (ArduPlane flies to the centre first beyond 3).
+STRAIGHT_END_RADII = 2.7
+#: Lead (s of flight) with which a straight's end hands over to the next loiter, to roll in.
+STRAIGHT_END_LEAD_S = 0.5
 #: Arcs sweeping less than this (deg) are not worth a loiter item.
 MIN_ARC_SWEEP_DEG = 0.5
 
@@ -168,13 +179,25 @@ def _arc_sign(kind: str) -> float:
     return 1.0 if kind == "R" else -1.0  # R turns clockwise: positive radius
 
 
+def straight_end_acceptance_m(lead_m: float, arc_commanded_radius_m: float, turn_radius_m: float) -> float:
+    """param2 of a straight's end waypoint before an arc loiter: ``lead_m``, capped so the aircraft
+    is still well within 3 commanded radii of the next arc's centre when the loiter starts
+    (beyond that ArduPlane first flies towards the centre). 0 leaves ArduPlane's automatic value.
+    """
+    if lead_m <= 0.0:
+        return 0.0
+    cap = math.sqrt(max((STRAIGHT_END_RADII * arc_commanded_radius_m) ** 2 - turn_radius_m ** 2, 1.0))
+    return max(1.0, float(int(min(lead_m, cap, 255.0))))
+
+
 def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_nav_radius_m: float,
-              autopilot: str = "ardupilot") -> tuple[_Rows, np.ndarray]:
+              autopilot: str = "ardupilot", lead_m: float = 0.0) -> tuple[_Rows, np.ndarray]:
     """Items of the ``arcs`` encoding for ``path`` (no home, no target) and the junction points.
 
     ``alt_at(s)`` gives the altitude (m above home) at arc length ``s``; the commanded radius is
-    put in each loiter, the nav radius places the exit markers. Returns the rows and an (n, 3)
-    array of junction x, y, altitude after the start.
+    put in each loiter, the nav radius places the exit markers. ``lead_m`` (m) is the acceptance
+    radius of straight ends (see :func:`straight_end_acceptance_m`; 0 = ArduPlane's automatic).
+    Returns the rows and an (n, 3) array of junction x, y, altitude after the start.
     """
     rows = _Rows()
     rho = path.turn_radius
@@ -194,7 +217,8 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         if seg.kind == "S" or seg.length / rho < min_sweep:
             # a straight (or a negligible arc): a waypoint at its end unless a straight follows
             if seg.kind == "S" or last or segs[i + 1].kind != "S":
-                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1, y1, alt)
+                accept = straight_end_acceptance_m(lead_m, arc_commanded_radius_m, rho)
+                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1, y1, alt, p2=accept)
             continue
         cx, cy = centres[i]
         sign = _arc_sign(seg.kind)
@@ -249,19 +273,23 @@ def home_item(home: Sequence[float]) -> MissionItem:
 
 def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str, autopilot: str,
            alt_at, home: Sequence[float], sampling: Optional[Sampling] = None,
-           arc_commanded_radius_m: Optional[float] = None, arc_nav_radius_m: Optional[float] = None) -> Encoded:
+           arc_commanded_radius_m: Optional[float] = None, arc_nav_radius_m: Optional[float] = None,
+           groundspeed_ms: float = 0.0) -> Encoded:
     """Build the whole mission for ``path`` and ``target`` in ``encoding`` for ``autopilot``.
 
     ``alt_at(s)``: altitude (m above home) at arc length ``s`` (m); ``home``: (lat, lon, alt AMSL)
     for ArduPilot's placeholder. ``sampling`` is required for ``waypoints``; the arc radii for
-    ``arcs`` (commanded |radius| put in the items and the nav radius ArduPlane steers to, m).
+    ``arcs`` (commanded |radius| put in the items and the nav radius ArduPlane steers to, m);
+    ``groundspeed_ms`` sets the straight ends' hand-over lead (``STRAIGHT_END_LEAD_S`` of flight;
+    0 leaves ArduPlane's automatic acceptance).
     """
     encoding = check_encoding(encoding, autopilot)
     if encoding == "arcs":
         if arc_commanded_radius_m is None or arc_nav_radius_m is None:
             raise InputError("the arcs encoding needs the arcs' commanded and nav radii")
         rows, pts = arcs_rows(path, alt_at, arc_commanded_radius_m=arc_commanded_radius_m,
-                              arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot)
+                              arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot,
+                              lead_m=STRAIGHT_END_LEAD_S * float(groundspeed_ms))
     else:
         if sampling is None:
             raise InputError("the waypoints encoding needs a sampling of the path")
@@ -283,5 +311,6 @@ def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str
 
 __all__ = [
     "ENCODINGS", "DEFAULT_ENCODING", "AFTER", "EXIT_LEAD_DEG", "Target", "Encoded", "default_encoding",
-    "check_encoding", "encode", "arcs_rows", "waypoints_rows", "target_rows", "home_item", "LoiterModel",
+    "check_encoding", "encode", "arcs_rows", "waypoints_rows", "target_rows", "home_item",
+    "straight_end_acceptance_m",
 ]

@@ -49,6 +49,8 @@ DEFAULT_AIRSPEED_MS = 22.0
 #: Furthest start from the sensor the local frame is used for (m).
 MAX_RANGE_M = 200_000.0
 DIRECTIONS = ("cw", "ccw", "either")
+#: A loiter must start within this many commanded radii of its centre (ArduPlane: 3, with margin).
+CAPTURE_RADII = 2.7
 
 
 @lru_cache(maxsize=256)
@@ -254,9 +256,18 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
             raise InputError(f"turn_radius_m: {exc}") from None
         rho = float(model.flown_radius(arc_cmd, alt_amsl))
         arc_nav = float(model.nav_radius(arc_cmd, alt_amsl))
+        if rho >= CAPTURE_RADII * arc_cmd:
+            raise InputError(
+                f"turn_radius_m: {rho:.1f} m arcs would be commanded at {arc_cmd:g} m, and ArduPlane flies "
+                f"towards a loiter's centre first when further than 3 commanded radii from it; use a larger "
+                f"turn radius or the waypoints encoding")
         if rho - rho_req > 0.05:
             notes.append(f"turn radius raised from {rho_req:.1f} to {rho:.1f} m: arcs command a "
                          f"representable {arc_cmd:g} m")
+    if autopilot == "ardupilot" and circle >= CAPTURE_RADII * commanded:
+        raise InputError(f"radius_m: a {circle:.1f} m circle would be commanded at {commanded:g} m, and "
+                         "ArduPlane flies towards a loiter's centre first when further than 3 commanded radii "
+                         "from it; ask for a larger radius")
     if circle < rho * (1.0 - 1e-9):
         raise InputError(f"radius_m: the loiter circle ({circle:.1f} m flown) is tighter than the turn "
                          f"radius ({rho:.1f} m); ask for at least {rho:.0f} m")
@@ -313,7 +324,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
                     alt_m=loiter_alt_m, after=after, loiter_time_s=turns * turn_time)
     home_t = home if home is not None else (start_lat, start_lon, 0.0)
     enc = encode(path, frame, target, encoding=encoding, autopilot=autopilot, alt_at=alt_at, home=home_t,
-                 sampling=sampling, arc_commanded_radius_m=arc_cmd, arc_nav_radius_m=arc_nav)
+                 sampling=sampling, arc_commanded_radius_m=arc_cmd, arc_nav_radius_m=arc_nav,
+                 groundspeed_ms=airspeed + math.hypot(*wind))
     if autopilot == "px4":
         notes.append("PX4: fixed-wing missions need a landing unless MIS_TKO_LAND_REQ allows none")
     if after == "rtl" and autopilot == "ardupilot":
@@ -343,6 +355,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         "path_time_s": ts,
         "loiter_turn_time_s": turn_time,
         "item_roles": list(enc.roles),
+        "l1_distance_m": l1_distance_m(airspeed + math.hypot(*wind), l1_period_s, l1_damping),
         "sampling": ({"chord_tolerance_m": chord_tolerance_m, "min_spacing_m": min_spacing,
                       "arc_step_m": sampling.arc_step_m} if sampling is not None else None),
         "start_local": [x0, y0, theta0],

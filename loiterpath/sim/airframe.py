@@ -34,6 +34,7 @@ import numpy as np
 from .atmosphere import GRAVITY_MSS, eas2tas
 
 _BLOCK = 2048
+_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,9 @@ class Airframe:
         self.vx = 0.0
         self.vy = 0.0
         self._e2t = eas2tas(self.alt)
+        self._e2t_alt = self.alt
+        self._roll_rate_max = math.radians(self.model.roll_rate_max_dps)
+        self._trim_aoa = math.radians(self.model.trim_aoa_deg)
         self._update_velocity()
 
     # --- randomness ----------------------------------------------------------------------
@@ -166,42 +170,70 @@ class Airframe:
             return
 
         # roll: first-order lag towards the bank the roll loop actually settles at, rate limited
-        cmd = min(max(nav_roll, -roll_limit), roll_limit)
-        target = math.atan(m.roll_tracking * math.tan(cmd))
-        rate = (target - self.roll) / m.roll_tau_s
-        rmax = math.radians(m.roll_rate_max_dps)
-        rate = min(max(rate, -rmax), rmax)
+        cmd = nav_roll
+        if cmd > roll_limit:
+            cmd = roll_limit
+        elif cmd < -roll_limit:
+            cmd = -roll_limit
+        rate = (math.atan(m.roll_tracking * math.tan(cmd)) - self.roll) / m.roll_tau_s
+        rmax = self._roll_rate_max
+        if rate > rmax:
+            rate = rmax
+        elif rate < -rmax:
+            rate = -rmax
         self.roll_rate = rate
-        self.roll += rate * dt
+        roll = self.roll + rate * dt
+        self.roll = roll
 
         # airspeed
-        true_target = target_eas / m.airspeed_sensor_ratio
         if thrust:
-            acc = (true_target - self.eas) / m.speed_tau_s
+            acc = (target_eas / m.airspeed_sensor_ratio - self.eas) / m.speed_tau_s
         else:
             acc = -0.5
-        acc = min(max(acc, -m.accel_max), m.accel_max)
-        self.eas = max(self.eas + acc * dt, 1.0)
+        amax = m.accel_max
+        if acc > amax:
+            acc = amax
+        elif acc < -amax:
+            acc = -amax
+        eas = self.eas + acc * dt
+        self.eas = eas = eas if eas > 1.0 else 1.0
 
         # climb rate: first-order response to the (limited) demand
-        if not thrust:
-            climb_dem = min(climb_dem, -2.0)
-        cd = min(max(climb_dem, -sink_max), climb_max)
-        self.climb += (cd - self.climb) * min(dt / m.climb_tau_s, 1.0)
-        self._e2t = e2t = eas2tas(self.alt)
-        tas = self.eas * e2t
+        if not thrust and climb_dem > -2.0:
+            climb_dem = -2.0
+        if climb_dem > climb_max:
+            climb_dem = climb_max
+        elif climb_dem < -sink_max:
+            climb_dem = -sink_max
+        k = dt / m.climb_tau_s
+        climb = self.climb + (climb_dem - self.climb) * (k if k < 1.0 else 1.0)
+        self.climb = climb
+        alt = self.alt
+        if abs(alt - self._e2t_alt) > 0.5:
+            self._e2t = eas2tas(alt)
+            self._e2t_alt = alt
+        tas = eas * self._e2t
+        if tas < 1.0:
+            tas = 1.0
         # coordinated turn: yaw rate g tan(roll) / V (clockwise for + roll)
-        self.yaw = (self.yaw - GRAVITY_MSS * math.tan(self.roll) / max(tas, 1.0) * dt) % (2.0 * math.pi)
-        self._update_velocity()
-        self.x += self.vx * dt
-        self.y += self.vy * dt
-        self.alt += (self.climb - self._gust[2]) * dt
-        n_load = 1.0 / max(math.cos(self.roll), 0.2)
-        self.pitch = math.asin(min(max(self.climb / max(tas, 1.0), -0.9), 0.9)) + math.radians(m.trim_aoa_deg) * n_load
+        yaw = (self.yaw - GRAVITY_MSS * math.tan(roll) / tas * dt) % _TWO_PI
+        self.yaw = yaw
+        g = self._gust
+        vx = eas * self._e2t * math.cos(yaw) + self.wind_e + g[0]
+        vy = eas * self._e2t * math.sin(yaw) + self.wind_n + g[1]
+        self.vx, self.vy = vx, vy
+        self.x += vx * dt
+        self.y += vy * dt
+        self.alt = alt + (climb - g[2]) * dt
+        c = math.cos(roll)
+        n_load = 1.0 / (c if c > 0.2 else 0.2)
+        sfp = climb / tas
+        sfp = 0.9 if sfp > 0.9 else (-0.9 if sfp < -0.9 else sfp)
+        self.pitch = math.asin(sfp) + self._trim_aoa * n_load
         if thrust:
             thr = throttle_cruise_pct + (throttle_max_pct - throttle_cruise_pct) * (
-                0.8 * self.climb / max(climb_max, 0.1) + 0.15 * (n_load - 1.0) + 0.2 * acc / m.accel_max)
-            self.throttle_pct = min(max(thr, 0.0), throttle_max_pct)
+                0.8 * climb / (climb_max if climb_max > 0.1 else 0.1) + 0.15 * (n_load - 1.0) + 0.2 * acc / amax)
+            self.throttle_pct = 0.0 if thr < 0.0 else (throttle_max_pct if thr > throttle_max_pct else thr)
         else:
             self.throttle_pct = 0.0
         if self.alt <= self.ground_alt:

@@ -291,3 +291,37 @@ class L1Controller:
         p = min(max(pitch_rad, -math.radians(60.0)), math.radians(60.0))
         r = math.atan(self.lat_acc_dem / (GRAVITY_MSS * math.cos(p)))
         return min(max(r, -_HALF_PI), _HALF_PI)
+
+
+def steady_loiter_radius(radius_cmd_m: float, *, speed_tas_ms: float, eas2tas: float = 1.0,
+                         period_s: float = 15.0, damping: float = 0.75, roll_tracking: float = 0.737,
+                         roll_limit_deg: float = 65.0, lim_bank_deg: float = 0.0,
+                         target_airspeed_eas: float = 22.0) -> float:
+    """Radius (m) the simulated aircraft settles on for a commanded loiter radius, in calm air.
+
+    On the circle the loiter law demands ``V^2/R + Kx (R - r_s)`` (``Kx = (2 pi / period)^2``,
+    ``r_s`` the EAS2TAS^2-scaled radius) and the airframe achieves ``roll_tracking`` of that lateral
+    acceleration, which must equal ``V^2 / R``. Two limits make tight circles larger: the capture law
+    takes over when it asks for less (at most ``4 pi damping V / period``), and the roll limit.
+    """
+    v = speed_tas_ms
+    k = roll_tracking
+    kx = (2.0 * math.pi / period_s) ** 2
+    rs = L1Controller.loiter_radius(radius_cmd_m, eas2tas, lim_bank_deg, target_airspeed_eas)
+    c = (1.0 - k) * v * v / (k * kx)
+    r = 0.5 * (rs + math.sqrt(rs * rs + 4.0 * c))
+    r_capture = v * period_s / (4.0 * math.pi * damping * k)
+    r_bank = v * v / (k * GRAVITY_MSS * math.tan(math.radians(min(max(roll_limit_deg, 1.0), 89.0))))
+    return max(r, r_capture, r_bank)
+
+
+def loiter_command_for_radius(radius_flown_m: float, *, speed_tas_ms: float, eas2tas: float = 1.0,
+                              period_s: float = 15.0, roll_tracking: float = 0.737) -> float:
+    """Commanded radius (m, before ArduPilot's whole-metre storage) for which
+    :func:`steady_loiter_radius` gives ``radius_flown_m`` (EAS2TAS^2 scaling, no NAVL1_LIM_BANK).
+    Below the loop's smallest circle the result is not achievable (check with
+    :func:`steady_loiter_radius`)."""
+    k = roll_tracking
+    kx = (2.0 * math.pi / period_s) ** 2
+    c = (1.0 - k) * speed_tas_ms ** 2 / (k * kx)
+    return (radius_flown_m - c / radius_flown_m) / (eas2tas * eas2tas)

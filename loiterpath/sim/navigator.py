@@ -19,17 +19,21 @@ mode_loiter.cpp; written here in our own words):
   after the turns (or time) it waits until its ground course is within 10 deg (+10 deg per full lap)
   of the bearing to the next item, unless that item lies within 1.05 WP_LOITER_RAD of the centre;
   with param4 > 0 (``loiter_xtrack``) the next leg starts from the exit point, otherwise from the
-  centre;
+  centre; param2 ("heading required") is not stored by ArduPilot, so the heading wait always
+  applies; a 0-turn LOITER_TURNS is left as soon as it is on the circle and lined up;
+  NAV_LOITER_TIME flies WP_LOITER_RAD (only the sign of param3 is used);
 * NAV_TAKEOFF: heading hold, climb at the climb limit to the item's altitude, then the next leg is
   flown directly from the point where the takeoff completed;
-* NAV_RETURN_TO_LAUNCH and the end of the mission switch to RTL: loiter over home at RTL_ALTITUDE.
+* NAV_RETURN_TO_LAUNCH and the end of the mission switch to RTL: loiter over home at RTL_ALTITUDE;
+* DO_JUMP (param1 target, param2 repeats, -1 for ever) and DO_CHANGE_SPEED; other DO commands are
+  skipped; a mission re-uploaded while flying leaves the active command flying its cached copy.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Optional, Sequence
 
 from ..mission.items import (
     MAV_CMD_NAV_LAND,
@@ -44,6 +48,9 @@ from ..mission.items import (
     MissionItem,
 )
 from .l1 import L1Controller, compass_bearing_deg, wrap_180
+
+if TYPE_CHECKING:
+    from .airframe import Airframe
 
 # ArduPlane custom_mode numbers
 MODE_MANUAL = 0
@@ -68,16 +75,12 @@ SEVERITY_WARNING = 4
 SEVERITY_NOTICE = 5
 SEVERITY_INFO = 6
 
-NAV_COMMANDS = frozenset({
-    MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME,
-    MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_LAND, MAV_CMD_NAV_TAKEOFF,
-    30, 31, 82, 83, 84, 85, 92, 93, 94, 95,  # other NAV_* ids (handled as "skip")
-})
 MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_DO_JUMP = 177
 _CMD_NAMES = {
     MAV_CMD_NAV_WAYPOINT: "WP", MAV_CMD_NAV_LOITER_UNLIM: "LoitUnlim", MAV_CMD_NAV_LOITER_TURNS: "LoitTurns",
     MAV_CMD_NAV_LOITER_TIME: "LoitTime", MAV_CMD_NAV_RETURN_TO_LAUNCH: "RTL", MAV_CMD_NAV_LAND: "Land",
-    MAV_CMD_NAV_TAKEOFF: "Takeoff", MAV_CMD_DO_CHANGE_SPEED: "ChangeSpeed",
+    MAV_CMD_NAV_TAKEOFF: "Takeoff", MAV_CMD_DO_CHANGE_SPEED: "ChangeSpeed", MAV_CMD_DO_JUMP: "Jump",
 }
 LOITER_RADIUS_DEFAULT = 60.0
 
@@ -112,7 +115,8 @@ class Cmd:
 
     @property
     def is_nav(self) -> bool:
-        return self.id in NAV_COMMANDS
+        """ArduPilot's rule: ids up to MAV_CMD_NAV_LAST (95), and NAV_SET_YAW_SPEED (213)."""
+        return self.id <= 95 or self.id == 213
 
 
 def stored_loiter_radius(param3: float) -> float:
@@ -173,7 +177,7 @@ class Navigator:
     ``params`` the live parameter dict; ``emit`` receives :class:`SimEvent`.
     """
 
-    def __init__(self, aircraft, params: Mapping[str, float], home_alt: float,
+    def __init__(self, aircraft: "Airframe", params: Mapping[str, float], home_alt: float,
                  emit: Callable[[SimEvent], None]) -> None:
         self.ac = aircraft
         self.params = params
@@ -216,6 +220,7 @@ class Navigator:
         self.guided_target: Optional[_Loc] = None
         self.guided_radius: Optional[float] = None
         self.new_airspeed: Optional[float] = None
+        self._jumps_done: dict[int, int] = {}
         # outputs
         self.lat_acc = 0.0
         self.fixed_roll: Optional[float] = None   # rad; modes that command a bank directly
@@ -223,6 +228,11 @@ class Navigator:
         self.climb_override: Optional[float] = None
         self.nav_active = False
         self.time_s = 0.0
+
+    @property
+    def in_takeoff(self) -> bool:
+        """True while an AUTO NAV_TAKEOFF is under way (the motor may run on the ground)."""
+        return self._cmd is not None and self._cmd.id == MAV_CMD_NAV_TAKEOFF and not self.takeoff_complete
 
     # --- params ------------------------------------------------------------------------------
     def p(self, name: str, default: float) -> float:
@@ -240,10 +250,24 @@ class Navigator:
         self.emit(SimEvent("text", None, text, severity))
 
     def _next_nav_cmd(self, start: int) -> Optional[Cmd]:
-        for c in self.cmds[max(start, 1):]:
+        """The next nav command at or after ``start``, following DO_JUMPs that still have
+        repeats left (without counting them), as ArduPilot's look-ahead does."""
+        i = max(start, 1)
+        hops = 0
+        while i < len(self.cmds) and hops < 64:
+            c = self.cmds[i]
             if c.is_nav:
                 return c
+            if c.id == MAV_CMD_DO_JUMP and self._jump_allowed(c):
+                i = max(int(c.p1), 1)
+                hops += 1
+                continue
+            i += 1
         return None
+
+    def _jump_allowed(self, c: Cmd) -> bool:
+        repeat = int(c.p2)
+        return 0 < int(c.p1) < len(self.cmds) and (repeat < 0 or self._jumps_done.get(c.seq, 0) < repeat)
 
     def _loc_of(self, cmd: Cmd) -> _Loc:
         return _Loc(cmd.x, cmd.y, cmd.alt, cmd.loiter_ccw, cmd.loiter_xtrack)
@@ -382,6 +406,7 @@ class Navigator:
         until it completes; the next ones are read from the new mission."""
         self.cmds = cmds
         self._mission_complete = False
+        self._jumps_done.clear()
         running = self.mode == MODE_AUTO and self._mission_running and self._cmd is not None
         if not running:
             self._cmd = None
@@ -415,12 +440,14 @@ class Navigator:
         if self._mission_complete or start <= 0 or start >= len(self.cmds):
             start = 1
             self._mission_complete = False
+            self._jumps_done.clear()
         self._mission_running = True
         self._start_at(start)
 
     def _start_at(self, seq: int) -> None:
         """Run DO commands from ``seq`` until a nav command, and start it (or end the mission)."""
         i = seq
+        hops = 0
         while i < len(self.cmds):
             c = self.cmds[i]
             if c.is_nav:
@@ -431,7 +458,14 @@ class Navigator:
                 self._start_command(c)
                 return
             self._text(f"Mission: {c.seq} {_CMD_NAMES.get(c.id, str(c.id))}")
-            self._do_command(c)
+            if c.id == MAV_CMD_DO_JUMP:
+                hops += 1
+                if self._jump_allowed(c) and hops < 64:
+                    self._jumps_done[c.seq] = self._jumps_done.get(c.seq, 0) + 1
+                    i = max(int(c.p1), 1)
+                    continue
+            else:
+                self._do_command(c)
             i += 1
         self._mission_complete = True
         self._mission_running = False

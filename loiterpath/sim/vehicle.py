@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -124,9 +124,9 @@ class SimVehicle:
                  model: AirframeModel | None = None) -> None:
         self.home: tuple[float, float, float] = (float(home_lat), float(home_lon), float(home_alt_amsl_m))
         self.frame = LocalFrame(float(home_lat), float(home_lon))
-        self.params: dict[str, float] = dict(DEFAULT_PARAMS)
+        self._params: dict[str, float] = dict(DEFAULT_PARAMS)
         if params:
-            self.params.update({str(k): float(v) for k, v in params.items()})
+            self._params.update({str(k): float(v) for k, v in params.items()})
         self._rng = np.random.default_rng(seed)
         self._ticks = 0
         self._remainder = 0.0
@@ -149,10 +149,22 @@ class SimVehicle:
         self.nav.target_alt = self.ac.alt
         self.nav.armed = airborne is not None
         self._nav_roll = 0.0
-        self._nav_pitch = 0.0
+        self._climb_dem = 0.0
+        self._thrust_on_ground = False
+        self._read_params()
         self._items: list[MissionItem] = []
 
     # --- properties --------------------------------------------------------------------------
+    @property
+    def params(self) -> dict[str, float]:
+        """Live ArduPlane-named parameters; changes take effect at the next step."""
+        return self._params
+
+    @params.setter
+    def params(self, value: Mapping[str, float]) -> None:
+        self._params = dict(value)
+        self.nav.params = self._params
+
     @property
     def time_s(self) -> float:
         """Simulated time since boot (s)."""
@@ -242,46 +254,64 @@ class SimVehicle:
         self._events.clear()
         return out
 
+    def _read_params(self) -> None:
+        """Snapshot the parameters the flight model uses (read live, once per navigation cycle)."""
+        p = self._params
+        self._roll_limit = math.radians(max(p.get("ROLL_LIMIT_DEG", 65.0), 1.0))
+        self._climb_max = max(p.get("TECS_CLMB_MAX", 5.0), 0.1)
+        self._sink_max = max(p.get("TECS_SINK_MAX", 5.0), 0.1)
+        self._tecs_tc = max(p.get("TECS_TIME_CONST", 5.0), 0.5)
+        self._thr_trim = p.get("TRIM_THROTTLE", 45.0)
+        self._thr_max = p.get("THR_MAX", 100.0)
+
     def _tick(self) -> None:
         nav = self.nav
         ac = self.ac
-        p = self.params
         if self._ticks % NAV_DIVIDER == 0:
+            self._read_params()
             nav.navigate(self._ticks * PHYSICS_DT_S)
-        roll_limit = math.radians(max(p.get("ROLL_LIMIT_DEG", 65.0), 1.0))
+            self._thrust_on_ground = nav.armed and self._takeoff_wanted()
+        roll_limit = self._roll_limit
         if nav.fixed_roll is not None:
             nav_roll = nav.fixed_roll
         elif nav.wings_level or ac.on_ground:
             nav_roll = 0.0
         else:
             nav_roll = nav.l1.nav_roll_rad(ac.pitch)
-        nav_roll = min(max(nav_roll, -roll_limit), roll_limit)
+        if nav_roll > roll_limit:
+            nav_roll = roll_limit
+        elif nav_roll < -roll_limit:
+            nav_roll = -roll_limit
         self._nav_roll = nav_roll
-        climb_max = max(p.get("TECS_CLMB_MAX", 5.0), 0.1)
-        sink_max = max(p.get("TECS_SINK_MAX", 5.0), 0.1)
         if nav.climb_override is not None:
             climb_dem = nav.climb_override
         else:
-            tc = max(p.get("TECS_TIME_CONST", 5.0), 0.5)
-            climb_dem = (nav.target_alt - ac.alt) / tc
-        thrust = nav.armed and (not ac.on_ground or self._takeoff_wanted())
-        if ac.on_ground and not thrust:
-            climb_dem = 0.0
-        ac.step(PHYSICS_DT_S, nav_roll, nav.target_eas, climb_dem, thrust, climb_max, sink_max,
-                roll_limit, p.get("TRIM_THROTTLE", 45.0), p.get("THR_MAX", 100.0))
-        tas = max(ac.tas, 1.0)
-        sin_fp = min(max(min(max(climb_dem, -sink_max), climb_max) / tas, -1.0), 1.0)
+            climb_dem = (nav.target_alt - ac.alt) / self._tecs_tc
+        if ac.on_ground:
+            thrust = self._thrust_on_ground
+            if not thrust:
+                climb_dem = 0.0
+        else:
+            thrust = nav.armed
+        self._climb_dem = climb_dem
+        ac.step(PHYSICS_DT_S, nav_roll, nav.target_eas, climb_dem, thrust, self._climb_max, self._sink_max,
+                roll_limit, self._thr_trim, self._thr_max)
+        self._ticks += 1
+
+    def _nav_pitch_rad(self) -> float:
+        """TECS-like pitch demand (rad) for the last climb demand, within the pitch limits."""
+        p = self._params
+        cd = min(max(self._climb_dem, -self._sink_max), self._climb_max)
+        sin_fp = min(max(cd / max(self.ac.tas, 1.0), -1.0), 1.0)
         pmax = math.radians(p.get("PTCH_LIM_MAX_DEG", 20.0))
         pmin = math.radians(p.get("PTCH_LIM_MIN_DEG", -25.0))
-        self._nav_pitch = min(max(math.asin(sin_fp), pmin), pmax)
-        self._ticks += 1
+        return min(max(math.asin(sin_fp), pmin), pmax)
 
     def _takeoff_wanted(self) -> bool:
         nav = self.nav
         if nav.mode == MODE_TAKEOFF:
             return True
-        return (nav.mode == MODE_AUTO and nav._cmd is not None and nav._cmd.id == 22
-                and not nav.takeoff_complete)
+        return nav.mode == MODE_AUTO and nav.in_takeoff
 
     # --- telemetry ---------------------------------------------------------------------------
     def state(self) -> VehicleState:
@@ -301,7 +331,7 @@ class SimVehicle:
             rel_alt_m=ac.alt - self.home[2], vn=ac.vy, ve=ac.vx, vd=-ac.climb,
             roll=ac.roll, pitch=ac.pitch, yaw=yaw_c, airspeed_ms=ac.airspeed_reading, groundspeed_ms=ac.groundspeed,
             heading_deg=hdg, climb_ms=ac.climb, throttle_pct=ac.throttle_pct,
-            nav_roll_deg=math.degrees(self._nav_roll), nav_pitch_deg=math.degrees(self._nav_pitch),
+            nav_roll_deg=math.degrees(self._nav_roll), nav_pitch_deg=math.degrees(self._nav_pitch_rad()),
             nav_bearing_deg=nav.l1.nav_bearing_deg, target_bearing_deg=nav.l1.target_bearing_deg,
             wp_dist_m=nav.wp_distance, xtrack_m=nav.l1.crosstrack_m,
             alt_error_m=nav.target_alt - ac.alt, aspd_error_ms=nav.target_eas - ac.airspeed_reading,

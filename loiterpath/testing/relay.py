@@ -17,6 +17,7 @@ import socket
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Callable, Optional
 
 
 @dataclass(frozen=True)
@@ -68,12 +69,17 @@ class FaultyRelay:
     """UDP relay between one client and a server at ``server_addr`` (host, port), with faults.
 
     Use as a context manager; ``outage_now(seconds)`` starts an outage on demand (e.g. mid-upload).
+    ``drop``: an optional predicate ``drop(datagram, upstream) -> bool`` applied before the random
+    faults, for deterministic faults (e.g. "lose the 3 first replies carrying item 40"); ``upstream``
+    is True for client -> server. It runs on the relay's thread and must not block.
     """
 
     def __init__(self, server_addr: tuple[str, int], profile: FaultProfile = FaultProfile(), *,
-                 seed: int = 0, host: str = "127.0.0.1", port: int = 0):
+                 seed: int = 0, host: str = "127.0.0.1", port: int = 0,
+                 drop: Optional[Callable[[bytes, bool], bool]] = None):
         self.server_addr = server_addr
         self.profile = profile
+        self.drop = drop
         self.stats = RelayStats()
         self._rng = random.Random(seed)
         self._front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -128,9 +134,18 @@ class FaultyRelay:
         t = now - self._t0
         return any(start <= t < start + dur for start, dur in self.profile.outages)
 
+    def _drop_by_predicate(self, data: bytes, upstream: bool) -> bool:
+        try:
+            return bool(self.drop(data, upstream))  # type: ignore[misc]
+        except Exception:  # noqa: BLE001 - a broken test predicate must not stop the relay
+            return False
+
     def _schedule(self, data: bytes, upstream: bool, now: float) -> None:
         p = self.profile
         self.stats.received += 1
+        if self.drop is not None and self._drop_by_predicate(data, upstream):
+            self.stats.dropped += 1
+            return
         if self._in_outage(now) or self._rng.random() < p.loss:
             self.stats.dropped += 1
             return

@@ -206,3 +206,29 @@ def test_csv_round_trip_any_samples(tmp_path_factory, rows):
     got = read_track(p)
     assert np.allclose(got.t_s, tr.t_s, atol=6e-4) and np.allclose(got.lat, tr.lat, atol=6e-9)
     assert np.allclose(got.lon, tr.lon, atol=6e-9) and np.allclose(got.alt_m, tr.alt_m, atol=6e-4)
+
+
+def test_tlog_without_boot_time_uses_receive_time(tmp_path, track):
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    msgs, stamps = [], []
+    for i in range(len(track)):
+        m = _gpi(mav, track, i, 0)
+        m.pack(mav)
+        msgs.append(m)
+        stamps.append(WALL0 + track.t_s[i])
+    got = read_track(save_tlog(tmp_path / "w.tlog", msgs, stamps))
+    assert np.allclose(got.t_s, track.t_s - track.t_s[0], atol=2e-6)
+    assert any("receive time" in n for n in got.notes)
+
+
+def test_tlog_boot_clock_wrap_is_joined(tmp_path, track):
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    msgs, stamps = [], []
+    start_ms = 2**32 - 5000  # the 32-bit millisecond clock wraps 5 s into the log
+    for i in range(len(track)):
+        m = _gpi(mav, track, i, (start_ms + int(round(track.t_s[i] * 1000))) % 2**32)
+        m.pack(mav)
+        msgs.append(m)
+        stamps.append(WALL0 + track.t_s[i])
+    got = read_track(save_tlog(tmp_path / "wrap.tlog", msgs, stamps))
+    assert np.allclose(np.diff(got.t_s), np.diff(track.t_s), atol=2e-3)

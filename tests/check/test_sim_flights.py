@@ -96,6 +96,7 @@ def test_loiter_model_mismatch_shows_in_the_radius():
     assert lo.radius_mean_m is not None and lo.radius_mean_m > plan.circle_radius_m + 5.0
 
 
+@pytest.mark.slow
 def test_flight_recorded_over_mavlink_passes(tmp_path):
     """The whole loop: mission uploaded over MAVLink, flown in AUTO, telemetry recorded to a .tlog,
     read back and checked. A low speed-up keeps the straight flight before AUTO short (the vehicle
@@ -151,3 +152,42 @@ def test_calibrate_on_simulated_loiters_matches_the_reference():
     assert flown[120.0] == pytest.approx(136.0, abs=2.0)
     assert cal.model.flown_radius(100.0, HOME[2] + 100.0) == pytest.approx(116.0, abs=2.0)
     assert all(s.direction == "cw" for s in cal.samples)
+
+
+@pytest.mark.slow
+def test_live_calibration_on_the_simulator(tmp_path, capsys):
+    """``loiterpath calibrate --connect``: the simulator flies loiters at 80 m and 120 m commanded
+    (its mission uploaded first over MAVLink); the command downloads the mission, records and fits."""
+    sim = pytest.importorskip("loiterpath.sim")
+    link_mod = pytest.importorskip("loiterpath.link")
+    from loiterpath.cli import main
+    from loiterpath.link.vehicle import set_mode
+    from loiterpath.mission.items import (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM,
+                                          MAV_CMD_NAV_WAYPOINT, Mission, MissionItem)
+    from loiterpath.mission.loiter_model import LoiterModel
+
+    centre = (HOME[0] + 0.004, HOME[1])
+    mission = Mission((
+        MissionItem(MAV_CMD_NAV_WAYPOINT, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=0.0),
+        MissionItem(MAV_CMD_NAV_LOITER_TURNS, param1=4, param3=-80.0, lat_deg=centre[0], lon_deg=centre[1],
+                    alt_m=100.0),
+        MissionItem(MAV_CMD_NAV_LOITER_TURNS, param1=4, param3=-120.0, lat_deg=centre[0], lon_deg=centre[1],
+                    alt_m=100.0),
+        MissionItem(MAV_CMD_NAV_LOITER_UNLIM, param3=-120.0, lat_deg=centre[0], lon_deg=centre[1], alt_m=100.0),
+    ))
+    out, tlog = tmp_path / "model.json", tmp_path / "live.tlog"
+    with sim.start_simulator(home=HOME, speedup=25.0, airborne=(HOME[0], HOME[1], 100.0, 0.0)) as handle:
+        link = link_mod.connect(handle.connection_string, timeout_s=10.0)
+        try:
+            link_mod.upload(link, mission)
+            set_mode(link, "AUTO")
+        finally:
+            link.close()
+        code = main(["calibrate", "--connect", handle.connection_string, "--duration", "14",
+                     "--save-tlog", str(tlog), "-o", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    model = LoiterModel.load(out)
+    assert model.flown_radius(100.0, HOME[2] + 100.0) == pytest.approx(116.0, abs=2.5)
+    assert "commanded 80 m" in text and "commanded 120 m" in text and "(ccw" in text
+    assert len(read_track(tlog)) > 100

@@ -13,14 +13,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-try:  # TEMPORARY guard while the analytic solver is being written; removed once it exists
-    from loiterpath.dubins.circle import shortest_path_to_circle
-except ImportError:  # pragma: no cover
-    pytest.skip("analytic solver not available yet", allow_module_level=True)
-try:  # TEMPORARY guard
-    from loiterpath.dubins.batch import shortest_paths_to_circle
-except ImportError:  # pragma: no cover
-    shortest_paths_to_circle = None
+from loiterpath.dubins import shortest_path_to_circle, shortest_paths_to_circle
 from loiterpath.dubins.dbm import dbm_lengths_to_circle
 from reference import RATIO_REGIMES, START_REGIMES, brute_force_to_circle, integrate, random_suite
 
@@ -136,8 +129,6 @@ def test_randomised_suite(ratio, where):
 
 @pytest.mark.parametrize("ratio,where", REGIMES)
 def test_batch_equals_scalar(ratio, where):
-    if shortest_paths_to_circle is None:  # TEMPORARY guard
-        pytest.skip("batch solver not available yet")
     suite = random_suite(ratio, where, N_PER_REGIME, 99 + 7 * RATIO_REGIMES.index(ratio) + START_REGIMES.index(where))
     for direction in ("cw", "ccw", "either"):
         starts = np.array([p["start"] for p in suite])
@@ -162,8 +153,6 @@ def test_batch_equals_scalar(ratio, where):
 
 
 def test_batch_broadcasts_one_circle():
-    if shortest_paths_to_circle is None:  # TEMPORARY guard
-        pytest.skip("batch solver not available yet")
     starts = np.array([[100.0, 20.0, 0.3], [-50.0, 10.0, 2.0], [3.0, 4.0, -1.0]])
     batch = shortest_paths_to_circle(starts, (0.0, 0.0), 30.0, 12.0, "ccw")
     for i in range(3):

@@ -115,14 +115,16 @@ def test_fly_rejected_upload_is_failure(peer_factory):
 
 
 def test_fly_on_peer(peer_factory, tmp_path):
-    """The whole flow against the crude point-mass peer (no checker verdict asserted)."""
+    """The whole flow against the crude point-mass peer: verified upload, switch, recording.
+
+    The peer is no flight model (it circles at the commanded radius), so no capture is asserted."""
     from loiterpath.fly import fly_to_sensor
     from loiterpath.link import connect
 
-    peer = peer_factory(speed_ms=22.0, speedup=10.0, telemetry_hz=20.0)
+    peer = peer_factory(speed_ms=22.0, speedup=30.0, telemetry_hz=30.0)
     with connect(peer.connection_string, timeout_s=5) as link:
         res = fly_to_sensor(link, sensor_lat=HOME[0] + 0.008, sensor_lon=HOME[1] + 0.004, radius_m=150,
-                            loiter_alt_m=100, direction="cw", until="capture", check=False,
+                            loiter_alt_m=100, direction="cw", until="capture", check=False, capture_timeout_s=20.0,
                             record_tlog=tmp_path / "t.tlog", state_window_s=0.5)
     assert res.upload.verified and res.plan.direction == "cw"
     assert peer.mode == 10 and peer.current_seq >= 1
@@ -170,3 +172,35 @@ def test_cli_fly_on_simulator(simulator, tmp_path, capsys):
     assert "verified" in text and "captured" in text
     for name in ("plan.json", "mission.waypoints", "mission.plan", "track.tlog", "report.json"):
         assert (out / name).exists(), name
+
+
+def test_tcp_connection_to_simulator():
+    from loiterpath.link import connect, download, upload
+
+    try:
+        handle = sim.start_simulator(home=HOME, speedup=5.0, listen="tcp:127.0.0.1:0",
+                                     airborne=(HOME[0], HOME[1], 100.0, 90.0))
+    except Exception as exc:
+        pytest.skip(f"embedded simulator unavailable: {exc}")
+    try:
+        assert handle.connection_string.startswith("tcp:")
+        with connect(handle.connection_string, timeout_s=5) as link:
+            assert link.autopilot == "ardupilot"
+            res = upload(link, make_mission(12))
+            assert res.verified
+            assert len(download(link).items) == 13
+    finally:
+        handle.stop()
+
+
+def test_tcp_refused_is_connection_failed():
+    import socket
+
+    from loiterpath.link import ConnectionFailed, connect
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there now
+    with pytest.raises(ConnectionFailed, match="cannot open"):
+        connect(f"tcp:127.0.0.1:{port}", timeout_s=1.0)

@@ -235,3 +235,21 @@ def test_unsigned_client_ignored_by_signing_vehicle(peer_factory):
         assert peer.stats["bad_data"] > 0  # unsigned packets rejected
     finally:
         link.close()
+
+
+def test_wait_item_reached(linked):
+    from loiterpath.link import set_mode, wait_item_reached
+
+    peer, link = linked(speedup=30.0, heading_deg=90.0)
+    lat, lon = peer.cfg.start[0], peer.cfg.start[1]
+    items = [MissionItem(16, frame=0, lat_deg=HOME[0], lon_deg=HOME[1])]
+    items += [MissionItem(16, lat_deg=lat, lon_deg=lon + 0.002 * (i + 1), alt_m=100.0) for i in range(3)]
+    upload(link, Mission(tuple(items)))
+    set_current(link, 1)
+    set_mode(link, "AUTO")
+    seen = []
+    prog = wait_item_reached(link, 2, timeout_s=20.0, progress=lambda d, t, w: seen.append(d))
+    assert (prog.reached is not None and prog.reached >= 2) or prog.current > 2
+    assert 1 in peer.reached and 2 in peer.reached
+    with pytest.raises(Timeout, match="not reached"):
+        wait_item_reached(link, 9, timeout_s=0.5)

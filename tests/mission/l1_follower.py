@@ -18,7 +18,7 @@ G = 9.80665
 
 
 def follow(start, waypoints_xy, *, speed_ms=22.0, l1_period_s=15.0, l1_damping=0.75, bank_deg=65.0,
-           wp_radius_m=50.0, roll_tau_s=0.3, dt_s=0.05, max_time_s=None):
+           wp_radius_m=50.0, roll_tau_s=0.3, dt_s=0.1, max_time_s=None):
     """Fly ``waypoints_xy`` (n, 2) from ``start`` (x, y, theta); returns the (m, 2) track."""
     x, y, psi = (float(v) for v in start)
     wps = np.asarray(waypoints_xy, dtype=float)
@@ -68,7 +68,7 @@ def follow(start, waypoints_xy, *, speed_ms=22.0, l1_period_s=15.0, l1_damping=0
     return np.asarray(track)
 
 
-def deviation_from_path(track_xy, path, step_m=0.5) -> np.ndarray:
+def deviation_from_path(track_xy, path, step_m=1.0) -> np.ndarray:
     """Distance (m) from each track point to the nearest point of ``path`` (densely sampled)."""
     pts = path.sample(step_m)[:, :2]
     d = np.empty(len(track_xy))

@@ -171,6 +171,21 @@ def test_marker_acceptance_covers_the_gap():
             assert rows.cmd[i][2] >= gap  # param2 acceptance radius
 
 
+def test_straight_end_acceptance_lead_and_cap():
+    from loiterpath.mission.encode import straight_end_acceptance_m
+
+    assert straight_end_acceptance_m(0.0, ARC_CMD, RHO) == 0.0  # automatic
+    assert straight_end_acceptance_m(11.3, ARC_CMD, RHO) == 11.0
+    # capped so the loiter starts within 2.7 commanded radii of the arc centre
+    cap = straight_end_acceptance_m(500.0, ARC_CMD, RHO)
+    assert math.hypot(RHO, cap) <= 2.7 * ARC_CMD
+    enc = encode(path_of("LSR", [60.0, 400.0, 90.0]), FRAME, target(), encoding="arcs", autopilot="ardupilot",
+                 alt_at=alt_at, home=HOME, arc_commanded_radius_m=ARC_CMD, arc_nav_radius_m=NAV,
+                 groundspeed_ms=22.0)
+    ends = [it for it, r in zip(enc.mission.items, enc.roles) if r == "straight-end"]
+    assert [it.param2 for it in ends] == [11.0]
+
+
 def test_rtl_after():
     enc = encode_arcs(path_of("LSR", [60.0, 400.0, 90.0]), target(after="rtl"))
     last = enc.mission.items[-1]

@@ -125,6 +125,8 @@ def test_frame_is_cached():
     (dict(home=(1.0, 2.0)), "home"), (dict(heading_deg=float("nan")), "heading_deg"),
     (dict(loiter_alt_m="high"), "loiter_alt_m"), (dict(loiter_model="model.json"), "loiter_model"),
     (dict(start_lat=10.0), "km from the sensor"),
+    (dict(turn_radius_m=25.0, bank_limit_deg=None), "turn_radius_m.*3 commanded radii"),
+    (dict(radius_m=24.0, turn_radius_m=20.0, bank_limit_deg=None, encoding="waypoints"), "radius_m.*3 commanded"),
 ])
 def test_bad_input_names_the_argument(over, match):
     with pytest.raises(InputError, match=match):

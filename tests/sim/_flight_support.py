@@ -20,6 +20,7 @@ from loiterpath.mission.items import (
     MissionItem,
 )
 from loiterpath.sim.atmosphere import eas2tas
+from loiterpath.sim.l1 import loiter_command_for_radius, steady_loiter_radius
 from loiterpath.sim.vehicle import SimVehicle
 
 HOME = (-35.363262, 149.165237, 584.0)
@@ -137,26 +138,15 @@ def sampled_mission(path: DubinsPath, step: float = 25.0) -> list[MissionItem]:
 
 
 def predicted_flown_radius(radius_cmd: float, *, speed_tas: float, period_s: float = 15.0,
-                           damping: float = 0.75, e2t: float = 1.0, roll_tracking: float = 0.737) -> float:
-    """Steady loiter radius of the simulator for a commanded radius (closed form of its loop).
-
-    On the circle the L1 loiter law demands ``V^2/R + Kx (R - r_s)`` and the airframe achieves
-    ``roll_tracking`` of it, which must equal ``V^2/R``. Tight circles are limited by the capture
-    law, which takes over when it asks for less (at most ``4 pi zeta V / period``): R >= V period /
-    (4 pi zeta roll_tracking), about 51 m at 23.5 m/s, period 15, damping 0.75."""
-    kx = (2.0 * math.pi / period_s) ** 2
-    rs = radius_cmd * e2t * e2t
-    c = (1.0 - roll_tracking) * speed_tas ** 2 / (roll_tracking * kx)
-    r_min = speed_tas * period_s / (4.0 * math.pi * damping * roll_tracking)
-    return max(0.5 * (rs + math.sqrt(rs * rs + 4.0 * c)), r_min)
+                           e2t: float = 1.0) -> float:
+    """Steady loiter radius of the simulator for a commanded radius (closed form of its loop)."""
+    return steady_loiter_radius(radius_cmd, speed_tas_ms=speed_tas, eas2tas=e2t, period_s=period_s)
 
 
 def command_for_flown_radius(radius_flown: float, *, speed_tas: float, period_s: float = 15.0,
-                             e2t: float = 1.0, roll_tracking: float = 0.737) -> float:
+                             e2t: float = 1.0) -> float:
     """Inverse of :func:`predicted_flown_radius` above its minimum (m, before storage rounding)."""
-    kx = (2.0 * math.pi / period_s) ** 2
-    c = (1.0 - roll_tracking) * speed_tas ** 2 / (roll_tracking * kx)
-    return (radius_flown - c / radius_flown) / (e2t * e2t)
+    return loiter_command_for_radius(radius_flown, speed_tas_ms=speed_tas, eas2tas=e2t, period_s=period_s)
 
 
 def arcs_mission(path: DubinsPath, radius_cmd: float, xtrack_exit: bool = True) -> list[MissionItem]:

@@ -383,3 +383,71 @@ def test_step_accepts_any_dt_and_keeps_time():
     for dt in (0.013, 0.5, 0.007, 1.0, 0.03):
         v.step(dt)
     assert v.time_s == pytest.approx(1.55, abs=0.021)
+
+
+def test_reupload_keeps_the_active_command_until_it_completes():
+    v = airborne_vehicle(0.0, 0.0, 0.0)
+    v.load_mission([home_item(), wp(1500.0, 0.0), wp(1500.0, 1500.0)])
+    v.set_mode(AUTO)
+    fly(v, until_s=10.0)
+    assert v.current_seq == 1
+    # new mission: item 1 moved far north, item 2 elsewhere; the active item keeps its cached target
+    v.load_mission([home_item(), wp(0.0, 5000.0), wp(-1500.0, 0.0)])
+    f = fly(v, until_s=120.0, stop=lambda veh, ev: any(e.kind == "reached" and e.seq == 1 for e in ev))
+    assert abs(f.x[-1] - 1500.0) < 80.0 and abs(f.y[-1]) < 80.0
+    fly(v, until_s=v.time_s + 10.0)
+    s = v.state()
+    assert v.current_seq == 2
+    assert s.target_bearing_deg == pytest.approx(math.degrees(math.atan2(-1500.0 - s.x_m, -s.y_m)) % 360.0, abs=1.0)
+
+
+def test_loiter_radius_one_uses_wp_loiter_rad_and_its_sign():
+    v = airborne_vehicle(0.0, 0.0, 0.0, params={"WP_LOITER_RAD": -100.0})
+    v.load_mission([home_item(), item(MAV_CMD_NAV_LOITER_UNLIM, 900.0, 0.0, param3=1.0)])
+    v.set_mode(AUTO)
+    f = fly(v, until_s=350.0)
+    m = f.t > 250.0
+    d = np.hypot(f.x[m] - 900.0, f.y[m])
+    assert abs(d.mean() - 116.3) < 3.0
+    ang = np.unwrap(np.arctan2(f.y[m], f.x[m] - 900.0))
+    assert ang[-1] > ang[0]  # counter-clockwise from the negative WP_LOITER_RAD
+
+
+def test_events_report_mission_progress_like_arduplane():
+    v = airborne_vehicle(0.0, 0.0, 0.0)
+    v.load_mission([home_item(), wp(800.0, 0.0), wp(800.0, 800.0)])
+    ev = v.step(0.0)
+    assert v.set_mode(AUTO)
+    ev += v.step(0.1)
+    kinds = [(e.kind, e.seq, e.text) for e in ev]
+    assert ("mode", None, "AUTO") in kinds
+    assert any(k == "text" and t == "Mission: 1 WP" for k, _, t in kinds)
+    f = fly(v, until_s=200.0, stop=lambda veh, e: veh.mode == RTL)
+    seq_events = [(e.kind, e.seq) for _, e in f.events if e.kind in ("reached", "current")]
+    assert seq_events == [("reached", 1), ("current", 2), ("reached", 2)]
+    assert [e.text for _, e in f.events if e.kind == "mode"] == ["RTL"]
+
+
+def test_gps_noise_has_the_requested_size_and_does_not_move_the_aircraft():
+    v = airborne_vehicle(0.0, 0.0, 0.0, gps_noise_m=3.0, seed=11)
+    q = airborne_vehicle(0.0, 0.0, 0.0)
+    errs = []
+    for _ in range(3000):
+        v.step(0.2)
+        q.step(0.2)
+        s = v.state()
+        errs.append((s.gps_lat - s.lat, s.gps_lon - s.lon))
+        assert (s.lat, s.lon) == (q.state().lat, q.state().lon)
+    e = np.asarray(errs)
+    north_m = e[:, 0] * 111_000.0
+    assert 1.0 < north_m.std() < 6.0
+
+
+def test_do_jump_repeats_then_continues():
+    v = airborne_vehicle(0.0, 0.0, 0.0)
+    v.load_mission([home_item(), wp(600.0, 0.0), wp(600.0, 600.0),
+                    MissionItem(177, param1=1.0, param2=1.0), wp(0.0, 600.0)])
+    v.set_mode(AUTO)
+    f = fly(v, until_s=400.0, stop=lambda veh, ev: veh.mode == RTL)
+    reached = [e.seq for _, e in f.events if e.kind == "reached"]
+    assert reached == [1, 2, 1, 2, 4]
