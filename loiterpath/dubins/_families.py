@@ -26,10 +26,14 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 INF = math.inf
 SQRT3 = math.sqrt(3.0)
-#: Turn angles (rad) closer than this to 0 or 2*pi are taken as 0 (a rounded-up "full loop").
-ARC_SNAP = 1e-11
-#: Position tolerance, relative to the problem's scale (max of |start - centre|, r, rho).
-TOL_REL = 1e-10
+#: Turn angles (rad) closer to 0 or 2*pi than ARC_SNAP + 2 tol / rho are taken as 0 (a rounded
+#: "full loop" where none is meant).
+ARC_SNAP = 1e-13
+#: Existence tolerance (tangencies, zero straights), relative to the problem's scale (max of
+#: |start - centre|, r, rho), on top of the rounding of the start's offset from the centre. Kept at
+#: rounding level: near tangent circles lengths are not Lipschitz in the geometry, so a loose
+#: tolerance would admit near-miss "paths" measurably shorter than any real one.
+TOL_REL = 64.0 * 2.220446049250313e-16
 #: A verified path must end this close to the circle (relative to scale) with the right heading.
 VERIFY_REL = 1e-9
 #: Candidates within this relative length of the shortest tie; the earliest family wins.
@@ -54,10 +58,10 @@ class _ScalarOps:
         return x if x > 0.0 else 0.0
 
     @staticmethod
-    def wrap(a):
+    def wrap(a, snap):
         if a < 0.0:
             a = a + TWO_PI
-        return 0.0 if a < ARC_SNAP or a > TWO_PI - ARC_SNAP else a
+        return 0.0 if a < snap or a > TWO_PI - snap else a
 
 
 class _VectorOps:
@@ -75,9 +79,9 @@ class _VectorOps:
         return np.where(x > 0.0, x, 0.0)
 
     @staticmethod
-    def wrap(a):
+    def wrap(a, snap):
         a = np.where(a < 0.0, a + TWO_PI, a)
-        return np.where((a < ARC_SNAP) | (a > TWO_PI - ARC_SNAP), 0.0, a)
+        return np.where((a < snap) | (a > TWO_PI - snap), 0.0, a)
 
 
 SCALAR = _ScalarOps()
@@ -101,10 +105,15 @@ def _put(idx, n, cands):
     return out
 
 
-def arc_angle(ops, s, ax, ay, bx, by):
-    """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; near-0 and
-    near-2*pi results are snapped to 0."""
-    return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by))
+def arc_angle(ops, s, ax, ay, bx, by, snap):
+    """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; results
+    within ``snap`` (rad) of 0 or 2*pi are snapped to 0."""
+    return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by), snap)
+
+
+def snap_angle(tol, rho):
+    """Angle (rad) below which a turn is rounding: ARC_SNAP + 2 tol / rho."""
+    return ARC_SNAP + 2.0 * tol / rho
 
 
 def turn_center(px, py, hx, hy, rho, s):
@@ -133,7 +142,7 @@ def single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s, sigma, tol):
     f = ops.where(k >= 0.0, sigma, -sigma)
     ex = c1x / R1s
     ey = c1y / R1s
-    a = rho * arc_angle(ops, s, hx, hy, -f * ey, f * ex)
+    a = rho * arc_angle(ops, s, hx, hy, -f * ey, f * ex, snap_angle(tol, rho))
     return [(ops.where(ok, a, INF), a, 0.0, 0.0)]
 
 
@@ -148,7 +157,7 @@ def csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol):
     R1s = ops.where(R1sq > 0.0, R1sq, 1.0)
     ux = (a * c1x + s1 * rho * c1y) / R1s
     uy = (a * c1y - s1 * rho * c1x) / R1s
-    return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy)
+    return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy, snap_angle(tol, rho))
 
 
 def csc_last(ops, r, rho, tau):
@@ -200,16 +209,18 @@ def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
     x = (R1 * R1 + K * K - t * t) / (2.0 * R1s)
     y = ops.sqrt(ops.pos(ysq4)) / (2.0 * R1s)
     f = ops.where(k >= 0.0, sigma, -sigma)
+    snap = snap_angle(tol, rho)
     if not ops.scalar:
-        idx, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho) = _take(ok, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho))
+        idx, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho, snap) = _take(
+            ok, (x, y, ex, ey, c1x, c1y, hx, hy, f, rho, snap))
     out = []
     for sg in (1.0, -1.0):
         c2x = x * ex - sg * y * ey
         c2y = x * ey + sg * y * ex
         tx = -s1 * (c2y - c1y)
         ty = s1 * (c2x - c1x)
-        a1 = rho * arc_angle(ops, s1, hx, hy, tx, ty)
-        a2 = rho * arc_angle(ops, s2, tx, ty, -f * c2y, f * c2x)
+        a1 = rho * arc_angle(ops, s1, hx, hy, tx, ty, snap)
+        a2 = rho * arc_angle(ops, s2, tx, ty, -f * c2y, f * c2x, snap)
         out.append((a1 + a2, a1, a2, 0.0))
     return out if ops.scalar else _put(idx, ok.shape[0], out)
 
@@ -217,6 +228,8 @@ def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
 def _stable_roots(ops, b, c, sq):
     """Both roots (unordered) of 3 z^2 + b z + c = 0 given sq = sqrt(discriminant)."""
     q = -0.5 * (b + ops.where(b >= 0.0, sq, -sq))
+    if ops.scalar:
+        return q / 3.0, (c / q if q != 0.0 else 0.0)
     qs = ops.where(q != 0.0, q, 1.0)
     return q / 3.0, ops.where(q != 0.0, c / qs, 0.0)
 
@@ -240,7 +253,7 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
         (2.0 + SQRT3) * R1 * R1 + (2.0 - SQRT3) * K * K - 0.25 * p2
     )
     scale2 = (R1 + K + 2.0 * rho) ** 2
-    ok = (K > 2.0 * tol) & (R1 > tol) & (delta >= -tol * scale2 * (R1 + K + rho)) & (dm * dm <= p2)
+    ok = (K > 2.0 * tol) & (R1 > tol) & (delta >= -tol * scale2 * (R1 + K + rho)) & (abs(dm) <= 4.0 * rho + tol)
     if ops.scalar and not ok:
         return [(INF, 0.0, 0.0, 0.0)] * 4
     sq = 4.0 * ops.sqrt(ops.pos(delta))
@@ -250,6 +263,37 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
     cw = dp * dp * (p2 - dp * dp)
     va, vb = _stable_roots(ops, bv, cv, sq)
     wa, wb = _stable_roots(ops, bw, cw, sq)
+    rel = tol / (R1 + K + rho)
+    snap = snap_angle(tol, rho)
+    if ops.scalar:  # the same arithmetic as below, with Python branches instead of where()
+        ex = c1x / R1
+        ey = c1y / R1
+        f = sigma if k >= 0.0 else -sigma
+        pairs = []
+        vlo, vhi = (va, vb) if va <= vb else (vb, va)
+        wlo, whi = (wa, wb) if wa <= wb else (wb, wa)
+        for v, w in ((vlo, whi), (vhi, wlo)):
+            use_v = v <= w
+            z, bz, cz = (v, bv, cv) if use_v else (w, bw, cw)
+            dz = 6.0 * z + bz
+            step = (3.0 * z * z + bz * z + cz) / dz if dz != 0.0 else 0.0
+            if abs(step) < 1e-6 * (abs(z) + s4):
+                z = z - step
+            v, w = (z, s4 - z) if use_v else (s4 - z, z)
+            if not (v >= -rel * s4 and w >= -rel * s4):
+                pairs += _NONE2
+                continue
+            v = v if v > 0.0 else 0.0
+            w = w if w > 0.0 else 0.0
+            u = dm * dm + v
+            hsq = 0.25 * (p2 - u)
+            if not (hsq >= -rel * p2 and u > 0.0):
+                pairs += _NONE2
+                continue
+            hh = ops.sqrt(hsq if hsq > 0.0 else 0.0)
+            pairs += _ccc_arcs(ops, s1, K, (w - v) / s4, 2.0 * ops.sqrt(v * w) / s4, ex, ey, c1x, c1y,
+                               hh, ops.sqrt(u), hx, hy, f, rho, snap)
+        return pairs
     vlo = ops.where(va <= vb, va, vb)
     vhi = ops.where(va <= vb, vb, va)
     wlo = ops.where(wa <= wb, wa, wb)
@@ -271,29 +315,22 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
         z = ops.where(abs(step) < 1e-6 * (abs(z) + s4), z - step, z)
         v = ops.where(use_v, z, s4 - z)
         w = ops.where(use_v, s4 - z, z)
-        okr = ok & (v >= -tol * s4s) & (w >= -tol * s4s)
+        okr = ok & (v >= -rel * s4s) & (w >= -rel * s4s)
         v = ops.pos(v)
         w = ops.pos(w)
         u = dm * dm + v
         hsq = 0.25 * (p2 - u)
-        okr = okr & (hsq >= -tol * (R1 + K + rho) * 4.0) & (u > 0.0)
+        okr = okr & (hsq >= -rel * p2) & (u > 0.0)
         hh = ops.sqrt(ops.pos(hsq))
         dd = ops.sqrt(ops.where(u > 0.0, u, 1.0))
         cchi = (w - v) / s4s
         schi = 2.0 * ops.sqrt(v * w) / s4s
-        if ops.scalar:
-            if not okr:
-                out += [(INF, 0.0, 0.0, 0.0)] * 2
-                continue
-            args = (K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho)
-        else:
-            idx, args = _take(okr, (K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho))
-        part = _ccc_arcs(ops, s1, *args)
-        out += part if ops.scalar else _put(idx, okr.shape[0], part)
+        idx, args = _take(okr, (K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho, snap))
+        out += _put(idx, okr.shape[0], _ccc_arcs(ops, s1, *args))
     return out
 
 
-def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho):
+def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho, snap):
     """The two CCC candidates (c3 at +-chi) of one root: the collinear middle circle and arcs."""
     s2 = -s1
     out = []
@@ -308,9 +345,9 @@ def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho):
         ay = s1 * (c2x - c1x)
         bx = -s2 * (c3y - c2y)
         by = s2 * (c3x - c2x)
-        a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay)
-        a2 = rho * arc_angle(ops, s2, ax, ay, bx, by)
-        a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x)
+        a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay, snap)
+        a2 = rho * arc_angle(ops, s2, ax, ay, bx, by, snap)
+        a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x, snap)
         out.append((a1 + a2 + a3, a1, a2, a3))
     return out
 
@@ -344,14 +381,14 @@ def integrate(ops, px, py, th, rho, kinds, lengths):
     return x, y, th
 
 
-def verify(ops, x, y, th, r, sigma, tol):
+def verify(ops, x, y, th, r, sigma, tol, htol):
     """True where (x, y, th) is on the circle (within ``tol`` m) with the tangent heading of
-    ``sigma`` (within tol / r rad)."""
+    ``sigma`` (within ``htol`` rad)."""
     d = ops.sqrt(x * x + y * y)
     ds = ops.where(d > 0.0, d, 1.0)
     ex = ops.cos(th) + sigma * y / ds
     ey = ops.sin(th) - sigma * x / ds
-    return (abs(d - r) <= tol) & (ex * ex + ey * ey <= (tol / r) ** 2)
+    return (abs(d - r) <= tol) & (ex * ex + ey * ey <= htol * htol)
 
 
 # --------------------------------------------------------------------------------------------
@@ -445,6 +482,7 @@ def evaluate(ops, name: str, params: tuple, ctx: dict) -> list[tuple]:
 
 
 _NONE4 = [(INF, 0.0, 0.0, 0.0)] * 4
+_NONE2 = [(INF, 0.0, 0.0, 0.0)] * 2
 
 
 def context(ops, px, py, hx, hy, r, rho, tol) -> dict:
@@ -457,11 +495,13 @@ def context(ops, px, py, hx, hy, r, rho, tol) -> dict:
 
 
 def tolerances(ops, x0, y0, cx, cy, px, py, r, rho):
-    """(scale, tol, vtol): problem scale (m), construction and verification tolerances (m),
-    including the rounding of the translation to the circle's frame."""
+    """(scale, tol, vtol, htol): problem scale (m), construction and verification tolerances (m),
+    including the rounding of the translation to the circle's frame, and the verification's
+    heading tolerance (rad)."""
     d = ops.sqrt(px * px + py * py)
     scale = ops.where(d > r, d, r)
     scale = ops.where(scale > rho, scale, rho)
     mag = abs(x0) + abs(y0) + abs(cx) + abs(cy)
     rnd = 2.0 * 2.220446049250313e-16 * mag
-    return scale, TOL_REL * scale + rnd, VERIFY_REL * scale + 10.0 * rnd
+    tol = TOL_REL * scale + rnd
+    return scale, tol, VERIFY_REL * scale + 10.0 * rnd, 2.0 * snap_angle(tol, rho) + tol / r

@@ -25,15 +25,11 @@ _WORDS = np.array(
 _SIGN = np.array(fam.CODE_SIGN)
 
 
-def _infs(n: int) -> np.ndarray:
-    return np.full(n, np.inf)
-
-
 @dataclass(frozen=True)
 class BatchPaths:
     """Shortest paths of a batch: ``length`` (N,) m, ``word`` (N,) str, ``segment_lengths`` (N, 3) m
     in flight order (zero-padded), ``direction`` (N,) "cw"/"ccw"; ``starts`` (N, 3) and
-    ``turn_radii`` (N,) to rebuild each path with :meth:`path`."""
+    ``turn_radii`` (N,) to rebuild each path with :meth:`path`. Arrays are read-only."""
 
     length: np.ndarray
     word: np.ndarray
@@ -61,7 +57,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     py = y0 - cy
     hx = np.cos(th0)
     hy = np.sin(th0)
-    scale, tol, vtol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
+    scale, tol, vtol, htol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     Ls, segs, codes, sigmas = [], [], [], []
     best = None
@@ -82,7 +78,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
                        for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
                 found = fam._put(idx, n, fam.evaluate(ops, name, params, sub))
             else:
-                found = [(_infs(n), 0.0, 0.0, 0.0)] * m
+                found = [(np.full(n, np.inf), 0.0, 0.0, 0.0)] * m
         for i, code, sigma in outputs:
             L, a1, a2, a3 = found[i]
             Ls.append(L)
@@ -111,7 +107,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
         kinds = _SIGN[code_arr[j]]
         x, y, th = fam.integrate(ops, px[todo], py[todo], th0[todo], rho[todo],
                                  kinds.T, sg.T)
-        good = fam.verify(ops, x, y, th, r[todo], sig_arr[j], vtol[todo])
+        good = fam.verify(ops, x, y, th, r[todo], sig_arr[j], vtol[todo], htol[todo])
         chosen[todo[good]] = j[good]
         L[j[~good], todo[~good]] = np.inf
         todo = todo[~good]
@@ -156,5 +152,8 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
     word = _WORDS[codes[:, 0] * 16 + codes[:, 1] * 4 + codes[:, 2]]
     length = seg[:, 0] + seg[:, 1] + seg[:, 2]
     direction_arr = np.where(sigma > 0, "ccw", "cw")
-    return BatchPaths(length=length, word=word, segment_lengths=seg, direction=direction_arr,
-                      starts=np.array(st, dtype=float), turn_radii=np.array(rho, dtype=float))
+    out = dict(length=length, word=word, segment_lengths=seg, direction=direction_arr,
+               starts=np.array(st, dtype=float), turn_radii=np.array(rho, dtype=float))
+    for arr in out.values():
+        arr.flags.writeable = False
+    return BatchPaths(**out)

@@ -281,7 +281,9 @@ def _min_words(vll, vrr, vlr, vrl, th0, th1, snap=_SNAP, dom=_DOMAIN) -> np.ndar
 
     # LSL and LRL share vll; RSR and RLR share vrr.
     for (vx, vy), same_l in ((vll, True), (vrr, False)):
-        d = np.hypot(vx, vy)
+        d = vx * vx
+        d += vy * vy
+        np.sqrt(d, out=d)  # not np.hypot: 10x slower, and these values cannot overflow
         g = np.arctan2(vy, vx)
         # CSC, same side: psi = g
         if same_l:
@@ -303,7 +305,7 @@ def _min_words(vll, vrr, vlr, vrl, th0, th1, snap=_SNAP, dom=_DOMAIN) -> np.ndar
         if not feas.any():
             continue
         np.minimum(h, 1.0, out=h)
-        p = np.arcsin(h, out=h)
+        p = np.arcsin(h, out=h, where=feas)  # only where the word exists (far problems: nowhere)
         p *= -2.0
         p += TWO_PI
         if same_l:  # LRL
@@ -366,17 +368,14 @@ def c2c_lengths(start, goal, turn_radius) -> tuple[np.ndarray, np.ndarray, np.nd
     Returns ``(lengths (N,), word_index (N,), segment_lengths (N, 3))`` in metres, word indices
     into :data:`WORDS`; segment lengths are >= 0 and follow the word's letters.
     """
-    s_arr = np.asarray(start, dtype=float) if not isinstance(start, np.ndarray) else start
-    g_arr = np.asarray(goal, dtype=float) if not isinstance(goal, np.ndarray) else goal
-    n = None
-    if np.ndim(s_arr) == 2:
-        n = np.shape(s_arr)[0]
-    elif np.ndim(g_arr) == 2:
-        n = np.shape(g_arr)[0]
-    elif np.ndim(turn_radius) == 1:
-        n = np.shape(turn_radius)[0]
-    else:
-        n = 1
+    n = 1  # number of problems: from the first argument given as rows
+    for arg, ndim in ((start, 2), (goal, 2), (turn_radius, 1)):
+        try:
+            if np.ndim(arg) == ndim:
+                n = int(np.shape(arg)[0])
+                break
+        except (TypeError, ValueError):  # ragged input: let the validation below name it
+            continue
     s = _inputs.batch("start", start, 3, n)
     g = _inputs.batch("goal", goal, 3, n)
     rho = _inputs.batch("turn_radius", turn_radius, None, n)

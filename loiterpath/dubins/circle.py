@@ -21,12 +21,10 @@ from .path import DubinsPath, Segment
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _DIRECTION = {1.0: "ccw", -1.0: "cw"}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
-
-
 _NUMBER = (float, int)
 
 
-def _fast_floats(start, center, radius, turn_radius):
+def _fast_floats(start, center, radius, turn_radius) -> tuple[float, ...] | None:
     """The seven numbers when the inputs are plain, valid Python numbers/sequences, else None (the
     caller then validates with :mod:`._inputs`, which names the bad argument)."""
     if isinstance(start, np.ndarray):
@@ -49,22 +47,26 @@ def _fast_floats(start, center, radius, turn_radius):
     return vals
 
 
-def _solve(x0, y0, th0, cx, cy, r, rho, direction):
+def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+           direction: str) -> tuple[float, tuple[int, int, int], tuple[float, float, float]]:
     """(sigma, codes, segment lengths) of the shortest verified candidate (floats)."""
     px = x0 - cx
     py = y0 - cy
     hx = math.cos(th0)
     hy = math.sin(th0)
     ops = fam.SCALAR
-    scale, tol, vtol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
+    scale, tol, vtol, htol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     cands = []
     best = fam.INF
-    ccc_floor = fam.ccc_floor(rho)
+    ccc_wanted = None  # decided once, before the first CCC family (as the batch solver does)
     for name, params, outputs in _PLANS[direction]:
         if name != "csc" and name != "empty":
-            if name == "ccc" and best <= ccc_floor:
-                continue
+            if name == "ccc":
+                if ccc_wanted is None:
+                    ccc_wanted = best > fam.ccc_floor(rho)
+                if not ccc_wanted:
+                    continue
             need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol)
             if not need:
                 continue
@@ -82,7 +84,7 @@ def _solve(x0, y0, th0, cx, cy, r, rho, direction):
         L, sigma, codes, segs = cands[i]
         kinds = tuple(fam.CODE_SIGN[c] for c in codes)
         x, y, th = fam.integrate(ops, px, py, th0, rho, kinds, segs)
-        if fam.verify(ops, x, y, th, r, sigma, vtol):
+        if fam.verify(ops, x, y, th, r, sigma, vtol, htol):
             return sigma, codes, segs
         del cands[i]
     raise RuntimeError("no candidate path verified (internal error); please report the inputs")
@@ -96,7 +98,7 @@ def shortest_path_to_circle(start, center, radius, turn_radius, direction: str =
     Raises ValueError (naming the argument) on bad input.
     """
     vals = _fast_floats(start, center, radius, turn_radius)
-    if vals is None or direction not in _SIGMAS:
+    if vals is None or not (isinstance(direction, str) and direction in _SIGMAS):
         x0, y0, th0 = _inputs.pose("start", start)
         cx, cy = _inputs.point("center", center)
         r = _inputs.positive("radius", radius)

@@ -9,9 +9,12 @@ of the requested circulation: ``angle + pi/2`` for "ccw", ``angle - pi/2`` for "
 best. It is approximate (it misses isolated optima) and costs ``l`` Dubins solutions per problem.
 
 The batch version is vectorised over arrival angles and problems at once, in chunks that bound the
-memory, on the same six-word kernel as :func:`loiterpath.dubins.c2c.c2c_lengths`: the goal's turn
-circle centres are ``c + (r +- rho) * (cos a, sin a)``, so the centre differences the kernel needs
-come from one table of (cos a, sin a) shared by all problems.
+memory (about 16k problem x angle pairs, sized for cache), on the config-to-config kernel of
+:mod:`loiterpath.dubins.c2c` (the same six-word formulas as
+:func:`~loiterpath.dubins.c2c.c2c_lengths`, in the form that keeps only the running minimum). The
+goal's turn-circle centres are ``c + (r +- rho) * (cos a, sin a)``, so the centre differences the
+kernel needs come from one table of (cos a, sin a) shared by all problems: no trigonometry per
+arrival pose beyond the kernel's own.
 """
 
 from __future__ import annotations

@@ -3,13 +3,17 @@
 Upload (GCS side of the MAVLink mission protocol): ``MISSION_COUNT``, then every
 ``MISSION_REQUEST``/``MISSION_REQUEST_INT`` is answered with ``MISSION_ITEM_INT`` for the requested
 seq (repeats answered again, any order), until ``MISSION_ACK``. Timeouts and retries follow the spec
-(1.5 s for the reply to ``MISSION_COUNT``/``MISSION_REQUEST_LIST``, 0.25 s per mission item, at most 5
-retries, after which the operation is abandoned):
+(1.5 s for the reply to ``MISSION_COUNT``/``MISSION_REQUEST_LIST``, 0.25 s per mission item, 5
+retries, after which the operation is abandoned). Per item, once a few round trips are measured, a
+lost message is re-sent sooner (10 x the median round trip, at least 30 ms, at most 0.25 s); the
+time before giving up stays the spec's:
 
 - no request after ``MISSION_COUNT``: re-send it, up to ``retries`` times;
 - no request after an item: re-send that item every ``item_timeout_s`` (up to ``retries`` times),
   except the last one (ArduPilot re-requests it itself; answering a finished upload is an internal
   error there); give up once nothing useful arrived for ``timeout_s * (retries + 1)``;
+- all items sent but no ACK for ``timeout_s``: the ACK may be lost, so the verifying download is
+  tried at once (a vehicle still receiving refuses it with DENIED, and the upload goes on);
 - ``MISSION_ACK(INVALID_SEQUENCE)`` during an upload is recoverable (ArduPilot sends it for a
   duplicate item and keeps the upload open); every other error code ends it with :class:`Rejected`.
   On ArduPilot, an INVALID_SEQUENCE answering an item we re-sent after a timeout means the vehicle
@@ -23,6 +27,7 @@ after that point sets ``mission_may_be_partial``; PX4 swaps missions only when a
 
 from __future__ import annotations
 
+import collections
 import logging
 import math
 import struct
@@ -281,6 +286,38 @@ def _silence_error(link: Link, what: str, waited: float, partial: bool, note: bo
                    mission_note=partial if note else None)
 
 
+ADAPTIVE_MIN_S = 0.03
+ADAPTIVE_FACTOR = 10.0
+
+
+class _RoundTrips:
+    """Recent item round trips (s). The re-send interval adapts to the link: ``10 x`` the median,
+    at least 30 ms and never more than the spec's item timeout. Give-up times stay the spec's."""
+
+    def __init__(self, cap_s: float):
+        self.cap_s = cap_s
+        self.samples: collections.deque = collections.deque(maxlen=16)
+
+    def add(self, dt: float) -> None:
+        if dt >= 0:
+            self.samples.append(dt)
+
+    def interval(self) -> float:
+        if len(self.samples) < 4:
+            return self.cap_s
+        med = sorted(self.samples)[len(self.samples) // 2]
+        return min(self.cap_s, max(ADAPTIVE_MIN_S, ADAPTIVE_FACTOR * med))
+
+
+def _verify_failed(link: Link, exc: Exception) -> Exception:
+    partial = _partial(link, True)
+    if isinstance(exc, Rejected):
+        return Rejected(f"upload could not be verified: {exc}", code=exc.code, code_name=exc.code_name,
+                        mission_may_be_partial=partial, mission_note=partial)
+    return type(exc)(f"upload could not be verified: {exc}", mission_may_be_partial=partial,
+                     mission_note=partial)
+
+
 # ----------------------------------------------------------------------------- upload
 def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25,
            retries: int = 5, progress: Optional[ProgressCallback] = None,
@@ -306,6 +343,12 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
     last_sent: Optional[int] = None
     resends_of_last = 0
     probing: Optional[int] = None  # the item re-sent after a timeout, until the vehicle reacts
+    rtts = _RoundTrips(item_timeout_s)
+    t_last_send = 0.0
+    early_checks = 0
+    stored: Optional[Mission] = None
+    verify_s = 0.0
+    verify_progress = (None if progress is None else (lambda d, t, w: progress(d, t, "verifying (download)")))
     notes: list[str] = []
     t0 = time.monotonic()
 
@@ -332,20 +375,39 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                 send_count()
                 next_resend = now + timeout_s
                 continue
+            if (len(answered) == count and verify and early_checks < retries
+                    and now - last_progress >= timeout_s * (early_checks + 1)):
+                # Every item went out and the vehicle is quiet: the ACK may be lost. A download tells
+                # (ArduPilot refuses it with DENIED while it still waits for an item).
+                early_checks += 1
+                t_check = time.monotonic()
+                try:
+                    stored = download(link, timeout_s=timeout_s, item_timeout_s=item_timeout_s,
+                                      retries=retries, progress=verify_progress)
+                except Rejected as exc:
+                    if exc.code != 14:
+                        raise _verify_failed(link, exc) from exc
+                    next_resend = time.monotonic() + rtts.interval()
+                    continue
+                except Timeout as exc:
+                    raise _verify_failed(link, exc) from exc
+                verify_s = time.monotonic() - t_check
+                notes.append("no MISSION_ACK after the last item; the upload was verified by download")
+                break
             if now - last_progress >= stall_limit:
                 where = (f"after item {last_sent} of {count}" if len(answered) < count
                          else "with the final MISSION_ACK")
-                if len(answered) == count and verify:
-                    # Every item went out; the ACK may be lost. Only a download can tell.
+                if len(answered) == count and verify and stored is None:
                     notes.append("no MISSION_ACK after the last item; result decided by download")
                     break
                 raise _silence_error(link, where, now - last_progress, _partial(link, True), True)
-            if last_sent is not None and last_sent != count - 1 and resends_of_last < retries:
+            if last_sent is not None and last_sent != count - 1 and resends_of_last < 4 * (retries + 1):
                 link.send(messages[last_sent])
+                t_last_send = 0.0  # no round-trip sample from a re-sent item
                 resends_of_last += 1
                 resent += 1
                 probing = last_sent
-            next_resend = now + item_timeout_s
+            next_resend = now + rtts.interval()
             continue
         mtype = msg.get_type()
         if mtype == "MISSION_ACK":
@@ -369,6 +431,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                     link.send(messages[nxt])
                     answered.add(nxt)
                     resent += 1
+                    next_resend = time.monotonic() + rtts.interval()
                 continue
             where = (f"at item {last_sent}" if got_request else "in reply to MISSION_COUNT")
             partial = _partial(link, got_request or count_tries > 0)
@@ -386,13 +449,16 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
         requests += 1
         if seq in answered:
             repeats += 1
+        if last_sent is not None and seq == last_sent + 1 and t_last_send > 0:
+            rtts.add(now - t_last_send)
         link.send(messages[seq])
+        t_last_send = time.monotonic() if seq not in answered else 0.0
         answered.add(seq)
         if seq != last_sent:
             resends_of_last = 0
         last_sent = seq
         last_progress = now
-        next_resend = now + item_timeout_s
+        next_resend = now + rtts.interval()
         if progress is not None:
             progress(len(answered), count, "uploading mission")
     upload_s = time.monotonic() - t0
@@ -400,22 +466,18 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
         return UploadResult(count=count, verified=False, upload_s=upload_s, verify_s=0.0,
                             requests=requests, repeated_requests=repeats, resent=resent,
                             ack_received=ack_received, autopilot=link.autopilot, notes=tuple(notes))
-    t1 = time.monotonic()
-    try:
-        stored = download(link, timeout_s=timeout_s, item_timeout_s=item_timeout_s, retries=retries,
-                          progress=(None if progress is None else
-                                    (lambda d, t, w: progress(d, t, "verifying (download)"))))
-    except (Rejected, Timeout) as exc:
-        partial = _partial(link, True)
-        if isinstance(exc, Rejected):
-            raise Rejected(f"upload could not be verified: {exc}", code=exc.code, code_name=exc.code_name,
-                           mission_may_be_partial=partial, mission_note=partial) from exc
-        raise type(exc)(f"upload could not be verified: {exc}", mission_may_be_partial=partial,
-                        mission_note=partial) from exc
+    if stored is None:
+        t1 = time.monotonic()
+        try:
+            stored = download(link, timeout_s=timeout_s, item_timeout_s=item_timeout_s, retries=retries,
+                              progress=verify_progress)
+        except (Rejected, Timeout) as exc:
+            raise _verify_failed(link, exc) from exc
+        verify_s = time.monotonic() - t1
     diffs = compare_missions(mission, stored)
     if diffs:
         raise MissionMismatch(diffs, count_sent=count, count_stored=len(stored.items))
-    return UploadResult(count=count, verified=True, upload_s=upload_s, verify_s=time.monotonic() - t1,
+    return UploadResult(count=count, verified=True, upload_s=upload_s, verify_s=verify_s,
                         requests=requests, repeated_requests=repeats, resent=resent,
                         ack_received=ack_received, autopilot=link.autopilot, stored=stored,
                         notes=tuple(notes))
@@ -456,12 +518,17 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
     items: list[MissionItem] = []
     if progress is not None:
         progress(0, count, "downloading mission")
+    rtts = _RoundTrips(item_timeout_s)
+    give_up_s = item_timeout_s * (retries + 1)
     for seq in range(count):
         got = None
-        for attempt in range(retries + 1):
+        t_first = time.monotonic()
+        attempt = 0
+        while got is None and (attempt <= retries or time.monotonic() - t_first < give_up_s):
+            t_req = time.monotonic()
             link.send(link.mav.mission_request_int_encode(link.target_system, link.target_component,
                                                           seq, MISSION_TYPE_MISSION))
-            deadline = time.monotonic() + item_timeout_s
+            deadline = t_req + rtts.interval()
             while got is None:
                 msg = link.recv_match(("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
                                       max(deadline - time.monotonic(), 0.0),
@@ -473,8 +540,9 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
                     continue
                 if int(msg.seq) == seq:
                     got = msg
-            if got is not None:
-                break
+                    if attempt == 0:
+                        rtts.add(time.monotonic() - t_req)
+            attempt += 1
         if got is None:
             raise _silence_error(link, f"to the request for item {seq} of {count} (download)",
                                  item_timeout_s * (retries + 1), False, False)

@@ -73,16 +73,21 @@ DEFAULT_ENCODING = {"ardupilot": "arcs", "px4": "waypoints"}
 AFTER = ("loiter", "rtl")
 #: ArduPlane's loiter-exit heading tolerance on the first circle (deg).
 EXIT_LEAD_DEG = 10.0
-#: The exit marker sits this fraction inside the nav circle, so it stays inside ArduPlane's own
-#: nav circle even when its EAS2TAS differs from ISA by a few per cent (inside branch of the test).
-EXIT_MARKER_INSET = 0.03
+#: Distance (m) ahead of an arc's end at which its exit target is placed: far enough from the
+#: arc's centre for every ArduPlane exit test (older ones exit at once for a next item within
+#: 1.05 WP_LOITER_RAD of the centre) and to make the flown/nav radius mismatch a few degrees;
+#: its acceptance radius (at most 255 m) must still reach back to the arc's end.
+EXIT_TARGET_DISTANCE_M = 200.0
+#: Extra acceptance (m) of an exit marker beyond its distance from the arc's end.
+EXIT_MARKER_MARGIN_M = 15.0
 #: A straight's end hands over to the next arc loiter within this many commanded radii of its
 #: centre (ArduPlane flies to the centre first beyond 3).
 STRAIGHT_END_RADII = 2.7
 #: Lead (s of flight) with which a straight's end hands over to the next loiter, to roll in.
 STRAIGHT_END_LEAD_S = 0.5
-#: Arcs sweeping less than this (deg) are not worth a loiter item.
-MIN_ARC_SWEEP_DEG = 0.5
+#: Arcs sweeping less than this (deg) are flown as a waypoint corner, not a loiter: ArduPlane
+#: only tests the exit once its L1 loop is on the circle, which can come after a short arc's end.
+MIN_LOITER_SWEEP_DEG = 0.5
 
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
@@ -205,33 +210,42 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
     poses = path.junctions
     centres = path.arc_centers()
     bounds = np.concatenate([[0.0], np.cumsum([s.length for s in segs])])
-    min_sweep = math.radians(MIN_ARC_SWEEP_DEG)
+    min_sweep = math.radians(MIN_LOITER_SWEEP_DEG)
     lead = math.radians(EXIT_LEAD_DEG)
-    m = arc_nav_radius_m * (1.0 - EXIT_MARKER_INSET)
-    chord_angle = 2.0 * math.asin(EXIT_MARKER_INSET / 2.0)
+    reach = EXIT_TARGET_DISTANCE_M
+    mid = 0.5 * (rho + arc_nav_radius_m)  # between the flown and the nav circle
+    loiter_kinds = [s.kind != "S" and s.length / rho >= min_sweep for s in segs]
     for i, seg in enumerate(segs):
         s_end = float(bounds[i + 1])
-        x1, y1, _ = poses[i + 1]
+        x1, y1, th1 = poses[i + 1]
         alt = float(alt_at(s_end))
         last = i == len(segs) - 1
-        if seg.kind == "S" or seg.length / rho < min_sweep:
-            # a straight (or a negligible arc): a waypoint at its end unless a straight follows
-            if seg.kind == "S" or last or segs[i + 1].kind != "S":
-                accept = straight_end_acceptance_m(lead_m, arc_commanded_radius_m, rho)
-                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1, y1, alt, p2=accept)
+        if not loiter_kinds[i]:
+            # a straight (or an arc too short to be a loiter): a waypoint where it ends, unless a
+            # straight follows. It is put on the line ahead, far enough from the previous arc's
+            # centre for any exit test, and accepted (param2) as the aircraft reaches the end.
+            if last or loiter_kinds[i + 1] or segs[i + 1].kind != "S":
+                ext = max(0.0, reach - seg.length)
+                hand_over = lead_m if last else straight_end_acceptance_m(lead_m, arc_commanded_radius_m, rho)
+                accept = quantize_acceptance_radius(min(255.0, math.ceil(ext + hand_over)) if ext + hand_over > 0
+                                                    else 0.0, autopilot)
+                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1 + ext * math.cos(th1),
+                         y1 + ext * math.sin(th1), alt, p2=accept)
             continue
         cx, cy = centres[i]
         sign = _arc_sign(seg.kind)
         rows.add(ROLE_ARC, MAV_CMD_NAV_LOITER_TURNS, cx, cy, alt, p1=0.0,
                  p3=sign * arc_commanded_radius_m, p4=1.0)
-        if not last and segs[i + 1].kind == "S":
+        if not last and not loiter_kinds[i + 1] and segs[i + 1].kind == "S":
             continue  # the straight's end waypoint is the exit target
-        # exit marker: just inside the nav circle, ahead of the arc end by the exit tolerance
-        phi_end = math.atan2(y1 - cy, x1 - cx)
-        phi_m = phi_end - sign * (lead + chord_angle)  # R (cw) moves to smaller math angles
-        mx, my = cx + m * math.cos(phi_m), cy + m * math.sin(phi_m)
+        # exit marker: far ahead on the tangent at the arc's end (between the flown and the nav
+        # circle), turned by the exit tolerance further round the turn, accepted at once
+        ux, uy = (x1 - cx) / rho, (y1 - cy) / rho
+        th_m = th1 - sign * lead  # R (cw) turns to smaller math headings
+        mx = cx + mid * ux + reach * math.cos(th_m)
+        my = cy + mid * uy + reach * math.sin(th_m)
         gap = math.hypot(mx - x1, my - y1)
-        accept = quantize_acceptance_radius(min(255.0, math.ceil(1.5 * gap + 5.0)), autopilot)
+        accept = quantize_acceptance_radius(min(255.0, math.ceil(gap + EXIT_MARKER_MARGIN_M)), autopilot)
         rows.add(ROLE_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
     s_j = bounds[1:] if len(segs) else np.array([0.0])
     xy_j = np.asarray(poses[1:] if len(segs) else poses[:1])[:, :2]

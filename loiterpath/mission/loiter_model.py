@@ -5,28 +5,33 @@ NAVL1_LIM_BANK is set) and then settles a little outside that circle. Measured i
 (``/work/shared/reference/ardupilot-flight.md``, NAVL1_PERIOD 15, home 584 m AMSL, 100 m up):
 
 =================  =============  ======================  ==========================
-commanded (m)      flown (m)      ISA EAS2TAS^2 * r (m)   this module's default (m)
+commanded (m)      flown (m)      ISA EAS2TAS^2 * r (m)   default model (m)
 =================  =============  ======================  ==========================
 80                 96.5           85.5                    96.4
-100                116            106.8                   116.2
-120                136            128.2                   136.1
-150                about 166      160.3                   165.8
-80, sea level      91.5           80.0                    91.4
-80, period 10      90.4           85.5                    90.3
+100                116            106.8                   115.9
+120                136            128.2                   135.9
+150                about 166      160.3                   166.6
+80, sea level      91.5           80.0                    91.5
+80, period 10      90.4           85.5                    90.6
 =================  =============  ======================  ==========================
 
-The outward offset shrinks as the radius grows (11 m at 85 m, 6 m at 160 m: close to
-``offset * R = const``) and with a shorter period (the ratio at period 10 vs 15 is 0.44 =
-(10/15)^2: the offset is a steady lateral-acceleration shortfall divided by the L1 gain
-``Kx = (2 pi / period)^2``). A linear model ``flown = s * gain * r + offset_m`` (``s`` =
-EAS2TAS^2) fits all six points within 0.25 m with gain 0.927 and offset 17.2 m at period 15.
-Since both the slope deficit and the intercept come from the same ``1/Kx`` term, both scale
-with period^2: :meth:`LoiterModel.for_l1_period` gives ``gain = 1 - 0.073 (T/15)^2`` and
-``offset_m = 17.2 (T/15)^2``; that predicts 90.3 m for the period-10 row (measured 90.4).
+The outward offset shrinks as the radius grows: offset * flown radius is nearly constant
+(1064, 1062, 1060 m^2 at 80-120 m, 1052 at sea level). That is what a steady shortfall of lateral
+acceleration proportional to the centripetal one, corrected by the L1 loop's radial gain
+``Kx = (2 pi / period)^2``, gives: ``offset = K / R`` with ``K`` proportional to period^2 (the
+period-10 row: 446 m^2, (10/15)^2 of 1003). So the model is
+
+    flown R = scale * gain * commanded + offset_m + offset_area_m2 / R
+
+(``scale`` = ISA EAS2TAS^2 at the loiter altitude AMSL), solved for R. The default
+(:meth:`LoiterModel.for_l1_period`) is gain 1, offset_m 0, ``offset_area_m2 = 1050 (T/15)^2``;
+it fits all six rows within 0.6 m, and it is also what the embedded simulator flies (which
+settles small loiters at 51-57 m for 25-35 m commanded, where a straight-line fit through the
+80-150 m rows would say 42-52 m). ``calibrate`` fits ``gain`` and ``offset_m`` (the linear form,
+``offset_area_m2`` 0), which is exact enough over the radii it was flown at.
 
 ``LoiterModel()`` with no arguments is the plain constant-offset form (gain 1, offset 11 m, the
-reference's "10-12 m" at 80-100 m); the planner uses :meth:`LoiterModel.for_l1_period` unless
-given a model (for instance one fitted from a flight by ``loiterpath calibrate``).
+reference's "10-12 m" at 80-100 m).
 """
 
 from __future__ import annotations
@@ -47,10 +52,12 @@ MODEL_VERSION = 1
 
 #: Constant outward offset (m) of the plain model ``LoiterModel()``.
 DEFAULT_OFFSET_M = 11.0
-#: Fit of the SITL figures at NAVL1_PERIOD 15 s (module docstring).
+#: Fit of the SITL figures at NAVL1_PERIOD 15 s (module docstring): offset * flown radius, m^2.
 REFERENCE_PERIOD_S = 15.0
-REFERENCE_GAIN = 0.927
-REFERENCE_OFFSET_M = 17.2
+REFERENCE_OFFSET_AREA_M2 = 1050.0
+#: The straight-line fit of the 80-150 m rows (gain, offset m), for reference.
+LINEAR_FIT_GAIN = 0.927
+LINEAR_FIT_OFFSET_M = 17.2
 
 # ISA troposphere.
 _T0_K = 288.15
@@ -88,15 +95,17 @@ def _number(name: str, value, *, positive: bool = False) -> float:
 
 @dataclass(frozen=True)
 class LoiterModel:
-    """Flown loiter radius (m) = ``scale * gain * commanded + offset_m``.
+    """Flown loiter radius R (m) = ``scale * gain * commanded + offset_m + offset_area_m2 / R``.
 
     ``scale`` is ISA EAS2TAS^2 at the loiter altitude AMSL when ``use_eas2tas`` (ArduPlane's default;
-    False models NAVL1_LIM_BANK set or an autopilot without the scaling), else 1. Radii in metres.
+    False models NAVL1_LIM_BANK set or an autopilot without the scaling), else 1. Radii in metres,
+    ``offset_area_m2`` in m^2 (0: the linear model).
     """
 
     gain: float = 1.0
     offset_m: float = DEFAULT_OFFSET_M
     use_eas2tas: bool = True
+    offset_area_m2: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _number("loiter model gain", self.gain, positive=True))
@@ -104,14 +113,18 @@ class LoiterModel:
         if not isinstance(self.use_eas2tas, (bool, np.bool_)):
             raise InputError(f"loiter model use_eas2tas must be true or false, got {self.use_eas2tas!r}")
         object.__setattr__(self, "use_eas2tas", bool(self.use_eas2tas))
+        k = _number("loiter model offset_area_m2", self.offset_area_m2)
+        if k < 0.0:
+            raise InputError(f"loiter model offset_area_m2 must be >= 0, got {k:g}")
+        object.__setattr__(self, "offset_area_m2", k)
 
     @classmethod
     def for_l1_period(cls, period_s: float = REFERENCE_PERIOD_S, use_eas2tas: bool = True) -> "LoiterModel":
-        """Default model for NAVL1_PERIOD ``period_s`` (s), scaled from the SITL fit by (period/15)^2."""
+        """Default model for NAVL1_PERIOD ``period_s`` (s): the SITL fit, ``offset_area_m2`` scaled
+        by (period/15)^2 (module docstring)."""
         p = _number("l1_period_s", period_s, positive=True)
         k = (p / REFERENCE_PERIOD_S) ** 2
-        gain = max(1.0 - (1.0 - REFERENCE_GAIN) * k, 0.05)
-        return cls(gain=gain, offset_m=REFERENCE_OFFSET_M * k, use_eas2tas=use_eas2tas)
+        return cls(gain=1.0, offset_m=0.0, use_eas2tas=use_eas2tas, offset_area_m2=REFERENCE_OFFSET_AREA_M2 * k)
 
     def scale(self, alt_amsl_m: float):
         """The altitude factor: EAS2TAS^2 at ``alt_amsl_m`` (m AMSL) when ``use_eas2tas``, else 1."""
@@ -132,24 +145,33 @@ class LoiterModel:
 
     def flown_radius(self, commanded_m, alt_amsl_m: float = 0.0):
         """Radius (m) flown for a commanded |radius| ``commanded_m`` (m) at ``alt_amsl_m`` (m AMSL)."""
+        k = self.offset_area_m2
         if isinstance(commanded_m, (int, float)):
-            return self.scale(alt_amsl_m) * self.gain * abs(float(commanded_m)) + self.offset_m
-        out = self.scale(alt_amsl_m) * self.gain * np.abs(np.asarray(commanded_m, dtype=float)) + self.offset_m
+            x = self.scale(alt_amsl_m) * self.gain * abs(float(commanded_m)) + self.offset_m
+            return 0.5 * (x + math.sqrt(x * x + 4.0 * k)) if k > 0.0 else x
+        x = self.scale(alt_amsl_m) * self.gain * np.abs(np.asarray(commanded_m, dtype=float)) + self.offset_m
+        out = 0.5 * (x + np.sqrt(x * x + 4.0 * k)) if k > 0.0 else x
         return float(out) if np.ndim(out) == 0 else out
 
     def commanded_for(self, flown_m, alt_amsl_m: float = 0.0):
         """Commanded radius (m, unquantised) that flies a circle of ``flown_m`` metres.
 
-        May be <= 0 when ``flown_m`` is below the offset; the caller checks it can be commanded.
+        May be <= 0 when ``flown_m`` is below what any commanded radius flies; the caller checks.
         """
         if isinstance(flown_m, (int, float)):
-            return (float(flown_m) - self.offset_m) / (self.scale(alt_amsl_m) * self.gain)
-        out = (np.asarray(flown_m, dtype=float) - self.offset_m) / (self.scale(alt_amsl_m) * self.gain)
+            r = float(flown_m)
+            extra = self.offset_area_m2 / r if r > 0.0 else math.inf
+            return (r - self.offset_m - extra) / (self.scale(alt_amsl_m) * self.gain)
+        r = np.asarray(flown_m, dtype=float)
+        with np.errstate(divide="ignore"):
+            extra = np.where(r > 0.0, self.offset_area_m2 / np.where(r > 0.0, r, 1.0), np.inf)
+        out = (r - self.offset_m - extra) / (self.scale(alt_amsl_m) * self.gain)
         return float(out) if np.ndim(out) == 0 else out
 
     def to_dict(self) -> dict:
         return {"format": MODEL_FORMAT, "version": MODEL_VERSION, "gain": self.gain,
-                "offset_m": self.offset_m, "use_eas2tas": self.use_eas2tas}
+                "offset_m": self.offset_m, "use_eas2tas": self.use_eas2tas,
+                "offset_area_m2": self.offset_area_m2}
 
     @classmethod
     def from_dict(cls, d: dict) -> "LoiterModel":
@@ -163,7 +185,8 @@ class LoiterModel:
         missing = [k for k in ("gain", "offset_m") if k not in d]
         if missing:
             raise InputError(f"loiter model: missing {', '.join(missing)}")
-        return cls(gain=d["gain"], offset_m=d["offset_m"], use_eas2tas=d.get("use_eas2tas", True))
+        return cls(gain=d["gain"], offset_m=d["offset_m"], use_eas2tas=d.get("use_eas2tas", True),
+                   offset_area_m2=d.get("offset_area_m2", 0.0))
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the model as JSON, atomically."""

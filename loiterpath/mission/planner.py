@@ -32,7 +32,7 @@ from ..errors import InputError
 from ..geo import LocalFrame, check_lat_lon, compass_to_math
 from .encode import AFTER, Target, check_encoding, encode
 from .items import AUTOPILOTS
-from .loiter_model import LoiterModel
+from .loiter_model import LoiterModel, eas2tas
 from .plan import Plan
 from .quantize import representable_loiter_radius
 from .sampling import (
@@ -40,7 +40,7 @@ from .sampling import (
     default_min_spacing_m, sample_waypoints,
 )
 from .turn_radius import (
-    DEFAULT_BANK_MARGIN, L1_TRACKABLE_FRACTION, l1_distance_m, l1_trackable_radius_m, plan_turn_radius,
+    DEFAULT_BANK_MARGIN, l1_distance_m, l1_trackable_radius_m, plan_turn_radius,
     wind_vector,
 )
 
@@ -129,7 +129,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
 
     Aircraft: ``start_lat``/``start_lon`` (deg), ``start_alt_m`` (m above home), ``heading_deg``
     (compass). Either ``turn_radius_m`` (m; ``airspeed_ms`` optional, default 22 m/s, for times) or
-    ``airspeed_ms`` + ``bank_limit_deg`` (deg) from which the radius is derived. ``wind_ms``: wind
+    ``airspeed_ms`` + ``bank_limit_deg`` (deg) from which the radius is derived; ``airspeed_ms`` is
+    the autopilot's (equivalent) airspeed, flown at ``EAS2TAS`` times that true airspeed at the
+    loiter altitude AMSL. ``wind_ms``: wind
     velocity (east, north) m/s. Target: ``sensor_lat``/``sensor_lon``, ``radius_m`` the circle to
     be *flown* (m), ``loiter_alt_m`` (m above home), ``direction`` "cw"/"ccw"/"either", ``turns``
     before ``after`` ("loiter": keep circling, or "rtl"). ``autopilot`` "ardupilot"/"px4";
@@ -184,6 +186,14 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         raise InputError(f"loiter_model must be a LoiterModel, got {type(loiter_model).__name__}")
     notes: list[str] = []
 
+    if home is None:
+        home_alt_amsl = 0.0
+        notes.append("home altitude AMSL not given: true airspeed and loiter radii are for sea level")
+    else:
+        home_alt_amsl = home[2]
+    alt_amsl = home_alt_amsl + loiter_alt_m
+    tas_factor = eas2tas(alt_amsl)  # the autopilot holds equivalent airspeed
+
     # ---- speeds and turn radius ------------------------------------------------------------
     if turn_radius_m is not None:
         if bank_limit_deg is not None:
@@ -194,14 +204,15 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
             notes.append(f"airspeed not given: times assume {airspeed:g} m/s")
         else:
             airspeed = _num("airspeed_ms", airspeed_ms, positive=True)
+        tas = airspeed * tas_factor
         wind_speed = math.hypot(*wind)
-        if wind_speed >= airspeed:
-            raise InputError(f"wind_ms: wind speed {wind_speed:g} m/s must be below the airspeed {airspeed:g} m/s")
-        gs_max = airspeed + wind_speed
+        if wind_speed >= tas:
+            raise InputError(f"wind_ms: wind speed {wind_speed:g} m/s must be below the airspeed {tas:g} m/s")
+        gs_max = tas + wind_speed
         l1_min = l1_trackable_radius_m(gs_max, l1_period_s, l1_damping)
         if autopilot == "ardupilot" and rho_req < l1_min:
-            notes.append(f"turn radius {rho_req:.0f} m is below what ArduPlane's L1 loop tracks well at "
-                         f"{gs_max:.1f} m/s ground speed (about {l1_min:.0f} m = {L1_TRACKABLE_FRACTION:g} L1)")
+            notes.append(f"turn radius {rho_req:.0f} m is below what ArduPlane's L1 loop holds at "
+                         f"{gs_max:.1f} m/s ground speed (about {l1_min:.0f} m)")
         radius_info = {"source": "given", "radius_m": rho_req, "l1_trackable_radius_m": l1_min,
                        "groundspeed_max_ms": gs_max}
     else:
@@ -209,7 +220,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
             raise InputError("give turn_radius_m, or airspeed_ms and bank_limit_deg")
         airspeed = _num("airspeed_ms", airspeed_ms, positive=True)
         _num("bank_limit_deg", bank_limit_deg)
-        tr = plan_turn_radius(airspeed, bank_limit_deg, wind, margin=_num("bank_margin", bank_margin, nonneg=True),
+        tas = airspeed * tas_factor
+        tr = plan_turn_radius(tas, bank_limit_deg, wind, margin=_num("bank_margin", bank_margin, nonneg=True),
                               l1_period_s=l1_period_s, l1_damping=l1_damping)
         rho_req = tr.radius_m
         radius_info = {"source": tr.limited_by, "radius_m": tr.radius_m, "bank_radius_m": tr.bank_radius_m,
@@ -222,13 +234,6 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
                  else LoiterModel(gain=1.0, offset_m=0.0, use_eas2tas=False))
     else:
         model = loiter_model
-    if home is None:
-        home_alt_amsl = 0.0
-        if model.use_eas2tas:
-            notes.append("home altitude AMSL not given: loiter radii scaled for sea level")
-    else:
-        home_alt_amsl = home[2]
-    alt_amsl = home_alt_amsl + loiter_alt_m
 
     ideal_cmd = model.commanded_for(radius_m, alt_amsl)
     if ideal_cmd < (2.0 if autopilot == "ardupilot" else 1e-3):
@@ -291,6 +296,11 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     if direction != "either" and arrival_dir != direction:  # pragma: no cover - solver contract
         raise InputError(f"direction: the solver arrived {arrival_dir}, not {direction}")
     length = path.length
+    kinds = path.word
+    if encoding == "arcs" and any(a + b in ("RL", "LR") for a, b in zip(kinds, kinds[1:])):
+        notes.append(f"path {kinds} reverses its turn without a straight between: ArduPlane's L1 loop "
+                     f"overshoots such junctions (about 0.4 x the turn radius at the smallest trackable "
+                     f"radius in the embedded simulator, 0.15 x at 1.5 x that radius)")
 
     # ---- altitude, sampling, encoding ------------------------------------------------------------
     _, reached, grad = altitude_profile(np.array([length]), length, start_alt_m, loiter_alt_m,
@@ -305,11 +315,12 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     arrival_alt = float(alt_at(length))
     if not reached:
         notes.append(altitude_note(length, start_alt_m, loiter_alt_m, arrival_alt, grad))
-    ts = _path_time(path, airspeed, wind)
-    gs_eff = length / ts if ts > 0 else airspeed + 0.0
+    ts = _path_time(path, tas, wind)
+    gs_eff = length / ts if ts > 0 else tas
     if gs_eff <= 0 or not math.isfinite(gs_eff):
-        gs_eff = airspeed
-    min_spacing = (default_min_spacing_m(airspeed + math.hypot(*wind)) if min_wp_spacing_m is None
+        gs_eff = tas
+    gs_max = tas + math.hypot(*wind)
+    min_spacing = (default_min_spacing_m(gs_max) if min_wp_spacing_m is None
                    else _num("min_wp_spacing_m", min_wp_spacing_m, positive=True))
     sampling = None
     if encoding == "waypoints":
@@ -317,15 +328,14 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
                                     tolerance_m=chord_tolerance_m, min_spacing_m=min_spacing,
                                     max_climb_gradient=max_climb_gradient,
                                     max_descent_gradient=max_descent_gradient,
-                                    l1_distance_m=l1_distance_m(airspeed + math.hypot(*wind),
-                                                                l1_period_s, l1_damping))
-    turn_time = _circle_time(circle, arrival_dir, airspeed, wind)
+                                    l1_distance_m=l1_distance_m(gs_max, l1_period_s, l1_damping))
+    turn_time = _circle_time(circle, arrival_dir, tas, wind)
     target = Target(center_xy=(0.0, 0.0), commanded_radius_m=commanded, direction=arrival_dir, turns=turns,
                     alt_m=loiter_alt_m, after=after, loiter_time_s=turns * turn_time)
     home_t = home if home is not None else (start_lat, start_lon, 0.0)
     enc = encode(path, frame, target, encoding=encoding, autopilot=autopilot, alt_at=alt_at, home=home_t,
                  sampling=sampling, arc_commanded_radius_m=arc_cmd, arc_nav_radius_m=arc_nav,
-                 groundspeed_ms=airspeed + math.hypot(*wind))
+                 groundspeed_ms=gs_max)
     if autopilot == "px4":
         notes.append("PX4: fixed-wing missions need a landing unless MIS_TKO_LAND_REQ allows none")
     if after == "rtl" and autopilot == "ardupilot":
@@ -355,7 +365,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         "path_time_s": ts,
         "loiter_turn_time_s": turn_time,
         "item_roles": list(enc.roles),
-        "l1_distance_m": l1_distance_m(airspeed + math.hypot(*wind), l1_period_s, l1_damping),
+        "l1_distance_m": l1_distance_m(gs_max, l1_period_s, l1_damping),
+        "true_airspeed_ms": tas,
         "sampling": ({"chord_tolerance_m": chord_tolerance_m, "min_spacing_m": min_spacing,
                       "arc_step_m": sampling.arc_step_m} if sampling is not None else None),
         "start_local": [x0, y0, theta0],

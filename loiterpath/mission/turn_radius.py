@@ -10,15 +10,20 @@ Two limits apply, and the planned radius is the larger:
   is tightest where the ground speed is highest; the worst case is ``airspeed + |wind|``. We plan at
   ``(1 + margin)`` times that radius so the controller keeps roll authority in reserve.
 * **L1 trackability.** ArduPlane guides with an L1 law whose look-ahead distance is
-  ``L1 = NAVL1_DAMPING * NAVL1_PERIOD * groundspeed / pi``. The L1 reference point lies on the path
-  ahead of the aircraft at distance ``L1``; on a circle of radius ``r`` such a point exists only
-  while the chord fits, ``L1 <= 2 r`` (Park, Deyst & How, 2004). Below ``r = L1 / 2`` the loop has no
-  reference point on the arc and tracking collapses. This is what the SITL figures show
-  (``/work/shared/reference/ardupilot-flight.md``): at 22-23.5 m/s, NAVL1_PERIOD 15, damping 0.75
-  (L1 = 79-84 m, so L1/2 = 39-42 m) arcs of 49 m (r/L1 = 0.58-0.62) tracked 2-8 m RMS with the
-  ``arcs`` encoding, while 30 m arcs (r/L1 = 0.36-0.38) tracked 29-38 m RMS. So the trackable
-  minimum is ``L1_TRACKABLE_FRACTION * L1`` with the fraction 0.5, between the two measured cases
-  and on the geometric bound; it is computed with the worst-case ground speed too.
+  ``L1 = NAVL1_DAMPING * NAVL1_PERIOD * groundspeed / pi``. Its loiter controller
+  (AP_L1_Control::update_loiter) has two laws: outside the circle a *capture* law whose lateral
+  acceleration is at most ``4 zeta^2 V^2 / L1`` (the same bound holds for its waypoint law), and a
+  *circle* law (radial PD plus ``V^2 / R``) used only when it demands no more than the capture law.
+  Only the circle law counts as "on the circle" (``reached_loiter_target``), which LOITER_TURNS
+  needs before it counts turns or tests its exit. The aircraft settles at ``R`` outside the nav
+  circle by ``K / R`` (:mod:`.loiter_model`, ``K = 1050 (T/15)^2`` m^2), where the circle law
+  demands ``(V^2 + Kx K) / R`` with ``Kx = (2 pi / T)^2``; so it stays on the circle only while
+  ``R >= L1 / (4 zeta^2) * (1 + Kx K / V^2)``, and ``Kx K`` = 184 m^2/s^2 whatever the period.
+  At 22-23.5 m/s, period 15, damping 0.75 that is 48-50 m, and the SITL figures
+  (``/work/shared/reference/ardupilot-flight.md``) sit on it: 49 m arcs tracked 2-8 m RMS with the
+  ``arcs`` encoding, 30 m arcs (commanded ~17 m) 29-38 m RMS; the embedded simulator settles any
+  smaller loiter at about 51 m. The trackable minimum is that radius plus ``TRACKABLE_MARGIN``,
+  computed at the worst-case ground speed (about 0.63 L1).
 """
 
 from __future__ import annotations
@@ -33,8 +38,10 @@ from ..errors import InputError
 GRAVITY_MSS = 9.80665
 #: Radius margin over the pure bank-limited radius (0.2 = plan 20 % wider than the limit).
 DEFAULT_BANK_MARGIN = 0.2
-#: Trackable radius as a fraction of the L1 distance (see the module docstring).
-L1_TRACKABLE_FRACTION = 0.5
+#: Margin over the smallest radius ArduPlane's loiter law holds (module docstring).
+TRACKABLE_MARGIN = 0.05
+#: ``Kx * K``: the L1 radial gain times the loiter offset area (m^2/s^2, period-independent).
+LOITER_OFFSET_ACCEL = (2.0 * math.pi / 15.0) ** 2 * 1050.0
 #: ArduPlane SITL plane model values (Tools/autotest/models/plane.parm).
 DEFAULT_L1_PERIOD_S = 15.0
 DEFAULT_L1_DAMPING = 0.75
@@ -102,10 +109,13 @@ def l1_distance_m(groundspeed_ms: float, period_s: float = DEFAULT_L1_PERIOD_S,
 
 
 def l1_trackable_radius_m(groundspeed_ms: float, period_s: float = DEFAULT_L1_PERIOD_S,
-                          damping: float = DEFAULT_L1_DAMPING,
-                          fraction: float = L1_TRACKABLE_FRACTION) -> float:
-    """Smallest arc radius (m) ArduPlane's L1 loop tracks well: ``fraction * L1`` (module docstring)."""
-    return _finite("fraction", fraction, positive=True) * l1_distance_m(groundspeed_ms, period_s, damping)
+                          damping: float = DEFAULT_L1_DAMPING, margin: float = TRACKABLE_MARGIN) -> float:
+    """Smallest turn radius (m) ArduPlane's L1 loop holds as a circle at ``groundspeed_ms``:
+    ``(1 + margin) * L1 / (4 zeta^2) * (1 + Kx K / V^2)`` (module docstring)."""
+    v = _finite("groundspeed", groundspeed_ms, positive=True)
+    d = _finite("l1_damping", damping, positive=True)
+    m = _finite("margin", margin, nonneg=True)
+    return (1.0 + m) * l1_distance_m(v, period_s, d) / (4.0 * d * d) * (1.0 + LOITER_OFFSET_ACCEL / (v * v))
 
 
 @dataclass(frozen=True)
@@ -129,7 +139,7 @@ def plan_turn_radius(airspeed_ms: float, bank_limit_deg: float, wind_ms=(0.0, 0.
     """Turn radius to plan with, from airspeed, bank limit, wind and the L1 tuning.
 
     >>> round(plan_turn_radius(22.0, 65.0).radius_m, 1)   # ArduPlane SITL: the L1 limit wins
-    39.4
+    50.8
     """
     m = _finite("margin", margin, nonneg=True)
     gs = worst_case_groundspeed_ms(airspeed_ms, wind_ms)

@@ -108,7 +108,7 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
     ``listen``: ``"udpin:127.0.0.1:PORT"`` or ``"tcp:127.0.0.1:PORT"`` (or a list of them; port 0 =
     pick a free port). ``home``: (lat deg, lon deg, alt m AMSL). ``speedup``: sim seconds per wall
     second. ``seed``: the vehicle's random seed. ``params``: ArduPlane parameter overrides.
-    ``wind_ms``: steady wind (north, east) m/s as the flight model takes it. ``airborne``: start in
+    ``wind_ms``: steady wind velocity (east, north) in m/s, the direction it blows towards. ``airborne``: start in
     flight at (lat, lon, rel_alt_m, compass heading deg). ``require_signing_key``: 32 bytes (or 64 hex
     digits, or a passphrase hashed with SHA-256) to require MAVLink 2 signing. ``vehicle``: an already built vehicle object to serve instead of a new
     ``SimVehicle`` (tests use this).

@@ -15,13 +15,14 @@ Airspeed: the autopilot holds its airspeed *reading* at the target; the simulate
 23.5 m/s true at 684 m AMSL (22.7 m/s EAS), which this reproduces.
 
 Roll response (calibrated against ArduPlane SITL, see docs/sim-fidelity.md): the roll angle follows
-the commanded bank through a first-order lag and a roll-rate limit (the closed-loop response of
-ArduPlane's roll controller, whose rate feed-forward makes it quicker than the nominal 0.5 s
-RLL2SRV_TCONST; 0.2 s reproduces SITL's corner cut and overshoot); in a sustained turn it settles short of the command, ``tan(roll) = roll_tracking *
-tan(nav_roll)``, as ArduPlane's plane does (its roll loop, whose integrator is limited, holds the
-bank against the airframe's roll stability with a steady error). That steady deficit is what makes
-the L1 loiter loop settle outside the commanded circle: the circle-tracking PD term has to supply
-the missing lateral acceleration from a radial error.
+the commanded bank through a first-order lag (0.2 s) and a roll-rate limit (120 deg/s), fitted to
+SITL's corner cut and overshoot; in a sustained turn it settles short of the command,
+``tan(roll) = roll_tracking * tan(nav_roll)``: the lateral acceleration achieved is a fixed fraction
+of the demand. That fraction is inferred, not measured: one value (0.737) reproduces all five SITL
+loiter radii (two periods, two altitudes, 80-150 m) through ArduPlane's own loiter law, whose
+circle-tracking PD term must then supply the missing acceleration from an outward radial error.
+(Whether SITL's shortfall is a steady roll error or an uncoordinated turn was not checked; the
+effect on the ground track is the same.)
 """
 
 from __future__ import annotations

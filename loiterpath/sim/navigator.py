@@ -112,6 +112,7 @@ class Cmd:
     has_latlon: bool
     loiter_ccw: bool
     loiter_xtrack: bool
+    alt_raw: float = 0.0   # the altitude as uploaded, in its own frame (m)
 
     @property
     def is_nav(self) -> bool:
@@ -143,7 +144,8 @@ def make_cmds(items: Sequence[MissionItem], to_local: Callable[[float, float], t
                        loiter_ccw=bool(it.param3 < 0.0) if it.command in (
                            MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TIME) else False,
                        loiter_xtrack=bool(it.param4 > 0.0) if it.command in (
-                           MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME) else False))
+                           MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME) else False,
+                       alt_raw=float(it.alt_m)))
     return out
 
 
@@ -330,6 +332,8 @@ class Navigator:
         if mode not in MODE_NAMES:
             return False
         old = self.mode
+        if mode == old:
+            return True  # ArduPlane ignores a change to the current mode
         if old == MODE_AUTO and mode != MODE_AUTO:
             self._mission_running = False
         self.mode = mode
@@ -493,10 +497,10 @@ class Navigator:
         self.takeoff_complete = True
         self.l1.reached_loiter_target = False
         loc = self._loc_of(c)
-        if not c.has_latlon and c.id in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM,
-                                         MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME):
+        if not c.has_latlon and c.id != MAV_CMD_NAV_TAKEOFF:
+            # "here": the current position, and the current altitude if the altitude is 0 too
             loc.x, loc.y = self.ac.x, self.ac.y
-            if c.alt == self.home_alt and c.id != MAV_CMD_NAV_WAYPOINT:
+            if c.alt_raw == 0.0:
                 loc.alt = self.ac.alt
         if c.id == MAV_CMD_NAV_TAKEOFF:
             self.prev_wp = self._current_loc()

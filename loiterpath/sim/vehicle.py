@@ -198,8 +198,7 @@ class SimVehicle:
 
     def set_current(self, seq: int) -> bool:
         """MAV_CMD_DO_SET_MISSION_CURRENT / MISSION_SET_CURRENT: False if ``seq`` is out of range."""
-        ok = self.nav.set_current(int(seq))
-        return ok
+        return self.nav.set_current(int(seq))
 
     def set_mode(self, mode: int) -> bool:
         """Change flight mode (ArduPlane custom_mode); False for a mode the simulator lacks."""
@@ -214,11 +213,6 @@ class SimVehicle:
             return True, ""
         self.nav.armed = True
         self._events.append(SimEvent("text", None, "Arming motors", SEVERITY_INFO))
-        if self.nav.mode == MODE_AUTO:
-            # (re)start the mission now that the motor may run
-            self.nav.set_mode(MODE_AUTO)
-        elif self.nav.mode == MODE_TAKEOFF:
-            self.nav.set_mode(MODE_TAKEOFF)
         return True, ""
 
     def disarm(self) -> tuple[bool, str]:
@@ -241,7 +235,9 @@ class SimVehicle:
 
     # --- simulation --------------------------------------------------------------------------
     def step(self, dt_s: float) -> list[SimEvent]:
-        """Advance ``dt_s`` seconds of sim time (in 20 ms internal steps); return what happened."""
+        """Advance ``dt_s`` seconds of sim time (in 20 ms internal steps; a remainder below one
+        step is carried to the next call) and return what happened, including the events raised by
+        the commands called since the last step (mode changes, arming, set_current...)."""
         if dt_s > 0:
             self._remainder += dt_s
         n = int((self._remainder + 1e-9) / PHYSICS_DT_S)

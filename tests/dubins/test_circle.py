@@ -143,6 +143,35 @@ def test_no_spurious_full_loop():
         assert p.length == pytest.approx(k * (5 - math.sqrt(1.5**2 - 0.25) + 0.5 * math.acos(0.5 / 1.5)), rel=1e-12)
 
 
+def test_already_on_the_circle_far_from_the_origin():
+    # the start is on the circle up to the rounding of coordinates near 1e5 m
+    c = (89665.69065835502, 24376.71855927656)
+    a = 4.783954598027405 - math.pi / 2
+    start = (c[0] + math.cos(a), c[1] + math.sin(a), a + math.pi / 2)
+    p = shortest_path_to_circle(start, c, 1.0, 1.0, "ccw")
+    assert p.word == "" and p.length == 0.0
+    q = shortest_path_to_circle((start[0], start[1], start[2] + math.pi), c, 1.0, 1.0, "either")
+    assert q.word == "" and q.direction == "cw"
+
+
+@pytest.mark.parametrize(
+    "start,center,r,rho,direction,word,expected",
+    [
+        ((-7274.380534575897, -9602.550990754342, -1.3602076182384182), (-7377.944289932697, -9624.561431305876),
+         105.87686676926012, 34.83379490432691, "either", "RL", 0.135744420799569),
+        ((-40332.7698599803, 6926.394677700392, 1.827528923125552), (-40362.42888265413, 6918.620277979455),
+         30.66103254927642, 15.367377502925386, "ccw", "RL", 0.0115018153348248),
+    ],
+)
+def test_near_tangent_cc_is_not_undercut(start, center, r, rho, direction, word, expected):
+    # Nearly tangent turn circles; the expected optimum is the RL evaluated in 50-digit arithmetic
+    # from these exact float inputs. (A search that accepts turn circles 1e-14 short of touching
+    # finds near-miss "paths" 5e-9 and 1.4e-7 shorter, ending 7e-13 / 3e-13 m off; this must not.)
+    p = shortest_path_to_circle(start, center, r, rho, direction)
+    assert p.word == word
+    assert p.length == pytest.approx(expected, rel=1e-9)
+
+
 @pytest.mark.parametrize(
     "start,r,rho,direction",
     [

@@ -137,3 +137,20 @@ def test_batch_bad_input():
         dbm_lengths_to_circle(np.zeros((2, 3)), np.zeros((3, 2)), 1.0, 1.0)
     with pytest.raises(ValueError, match="starts"):
         dbm_lengths_to_circle(np.zeros((2, 4)), (1.0, 1.0), 1.0, 1.0)
+
+
+def test_dbm_kernel_agrees_with_c2c_lengths():
+    """DBM's reduced kernel and the c2c batch kernel give the same minimum over the table."""
+    from loiterpath.dubins.c2c import c2c_lengths
+
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        start = np.array([rng.uniform(-1e4, 1e4), rng.uniform(-1e4, 1e4), rng.uniform(-4, 4)])
+        c = start[:2] + rng.uniform(-300, 300, 2)
+        r, rho = rng.uniform(5, 200), rng.uniform(5, 200)
+        a = TAU * np.arange(120) / 120
+        goals = np.vstack([np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a), a + sgn * math.pi / 2])
+                           for sgn in (-1.0, 1.0)])
+        lens, _, _ = c2c_lengths(np.broadcast_to(start, goals.shape), goals, rho)
+        got = dbm_lengths_to_circle(start, c, r, rho, 120, "either")[0]
+        assert got == pytest.approx(lens.min(), rel=1e-12)

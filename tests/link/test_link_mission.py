@@ -253,3 +253,28 @@ def test_wait_item_reached(linked):
     assert 1 in peer.reached and 2 in peer.reached
     with pytest.raises(Timeout, match="not reached"):
         wait_item_reached(link, 9, timeout_s=0.5)
+
+
+def test_compare_items_storage_rules():
+    from loiterpath.link.mission import compare_items
+
+    lt = MissionItem(19, param1=30.7, param3=-150.0, param4=1.0, lat_deg=1.0, lon_deg=2.0, alt_m=50.0)
+    stored_ap = MissionItem(19, frame=3, param1=30.0, param3=-1.0, param4=1.0, lat_deg=1.0, lon_deg=2.0,
+                            alt_m=50.0)
+    assert compare_items(lt, stored_ap, "ardupilot") == []
+    flipped = MissionItem(19, frame=3, param1=30.0, param3=1.0, param4=1.0, lat_deg=1.0, lon_deg=2.0, alt_m=50.0)
+    assert any("direction" in d for d in compare_items(lt, flipped, "ardupilot"))
+    # PX4 keeps floats: the same truncation is a difference there
+    assert any("param1" in d for d in compare_items(lt, stored_ap, "px4"))
+    wp = MissionItem(16, lat_deg=1.0, lon_deg=2.0, alt_m=50.0)
+    assert compare_items(wp, MissionItem(16, frame=3, lat_deg=1.0 + 2e-7, lon_deg=2.0, alt_m=50.0),
+                         "ardupilot")  # 2 units of 1e-7 deg is a difference
+    assert compare_items(wp, MissionItem(16, frame=0, lat_deg=1.0, lon_deg=2.0, alt_m=50.0), "ardupilot")
+    assert compare_items(wp, MissionItem(16, frame=3, lat_deg=1.0, lon_deg=2.0, alt_m=50.005), "ardupilot") == []
+    assert compare_items(wp, MissionItem(16, frame=3, lat_deg=1.0, lon_deg=2.0, alt_m=50.5), "ardupilot")
+    assert compare_items(wp, MissionItem(17, frame=3, lat_deg=1.0, lon_deg=2.0, alt_m=50.0), "ardupilot")
+    frac = MissionItem(18, param1=0.3, param3=300.0, lat_deg=1.0, lon_deg=2.0, alt_m=50.0)
+    assert compare_items(frac, MissionItem(18, frame=3, param1=76 / 256, param3=300.0, lat_deg=1.0,
+                                           lon_deg=2.0, alt_m=50.0), "ardupilot") == []
+    assert compare_items(frac, MissionItem(18, frame=3, param1=0.0, param3=310.0, lat_deg=1.0,
+                                           lon_deg=2.0, alt_m=50.0), "ardupilot")

@@ -11,7 +11,7 @@ from loiterpath.dubins.path import DubinsPath, Segment
 from loiterpath.errors import InputError
 from loiterpath.geo import LocalFrame
 from loiterpath.mission.encode import (
-    EXIT_LEAD_DEG, Target, arcs_rows, check_encoding, default_encoding, encode,
+    EXIT_LEAD_DEG, EXIT_TARGET_DISTANCE_M, Target, arcs_rows, check_encoding, default_encoding, encode,
 )
 from loiterpath.mission.items import (
     MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM,
@@ -124,6 +124,27 @@ def _ardupilot_exit_angle(centre, direction_cw, flown, nav, start_phi, target_xy
     return math.inf
 
 
+def _old_exit_angle(centre, direction_cw, flown, start_phi, target_xy, wp_loiter_rad=80.0):
+    """The older ArduPlane exit test (and the embedded simulator's): the aircraft's own ground course
+    within 10 deg of its bearing to the next item; a next item within 1.05 WP_LOITER_RAD of the
+    centre ends the loiter at once. The aircraft flies the flown circle (swept angle returned)."""
+    d = 1.0 if direction_cw else -1.0
+    cx, cy = centre
+    if math.hypot(target_xy[0] - cx, target_xy[1] - cy) < 1.05 * wp_loiter_rad:
+        return 0.0
+    step = math.radians(0.05)
+    swept = step
+    while swept < 2 * math.pi:
+        phi = start_phi - d * swept
+        px, py = cx + flown * math.cos(phi), cy + flown * math.sin(phi)
+        course = phi - d * math.pi / 2
+        want = math.atan2(target_xy[1] - py, target_xy[0] - px)
+        if abs((want - course + math.pi) % (2 * math.pi) - math.pi) <= math.radians(10.0):
+            return swept
+        swept += step
+    return math.inf
+
+
 @pytest.mark.parametrize("word,lengths", [("RLR", [80.0, 200.0, 50.0]), ("LSR", [60.0, 400.0, 90.0]),
                                           ("RSL", [150.0, 40.0, 120.0]), ("LR", [90.0, 130.0])])
 def test_arc_exits_where_the_arc_ends(word, lengths):
@@ -142,14 +163,22 @@ def test_arc_exits_where_the_arc_ends(word, lengths):
                                       (rows.x[nxt], rows.y[nxt]))
         early = math.degrees(sweep - swept)
         if rows.roles[nxt] == "arc-exit":
-            assert abs(early) < 1.0, (word, si, early)
+            # the marker sits between the flown and the nav circle: within a few degrees either way
+            assert abs(early) < 4.0, (word, si, early)
+            late = math.degrees(_old_exit_angle((cx, cy), segs[si].kind == "R", RHO, start_phi,
+                                                (rows.x[nxt], rows.y[nxt])) - sweep)
+            assert abs(late) < 4.0, (word, si, late)
         else:
             # a straight follows: the exit comes early, by the nav/flown mismatch (the tangent
             # from the straight's end to the smaller nav circle) plus up to the 10 deg tolerance
-            L = segs[si + 1].length
+            L = max(segs[si + 1].length, EXIT_TARGET_DISTANCE_M)  # the waypoint is pushed ahead
             d = math.hypot(RHO, L)
             mismatch = math.degrees(math.acos(NAV / d) - math.acos(RHO / d))
             assert mismatch <= early <= mismatch + EXIT_LEAD_DEG + 3.0, (word, si, early, mismatch)
+            # the older test (bearing from the aircraft itself): up to the 10 deg tolerance early
+            old_early = math.degrees(sweep - _old_exit_angle((cx, cy), segs[si].kind == "R", RHO, start_phi,
+                                                             (rows.x[nxt], rows.y[nxt])))
+            assert -0.5 <= old_early <= EXIT_LEAD_DEG + 0.5, (word, si, old_early)
             # ... and the line from the exit point to the straight's end cuts the corner by little
             sign = 1.0 if segs[si].kind == "R" else -1.0
             phi = start_phi - sign * swept

@@ -21,17 +21,37 @@ def test_eas2tas_isa():
     assert np.all(np.diff(eas2tas(np.array([0.0, 1000.0, 2000.0]))) > 0)
 
 
-@pytest.mark.parametrize("commanded,flown", [(80, 96.5), (100, 116.0), (120, 136.0), (150, 166.0)])
-def test_default_model_reproduces_sitl_radii(commanded, flown):
+@pytest.mark.parametrize("commanded,flown,tol", [(80, 96.5, 0.5), (100, 116.0, 0.5), (120, 136.0, 0.5),
+                                                 (150, 166.0, 1.0)])  # "about 166"
+def test_default_model_reproduces_sitl_radii(commanded, flown, tol):
     m = LoiterModel.for_l1_period(15.0)
-    assert m.flown_radius(commanded, ALT_AMSL) == pytest.approx(flown, abs=0.5)
+    assert m.flown_radius(commanded, ALT_AMSL) == pytest.approx(flown, abs=tol)
 
 
 def test_sea_level_and_shorter_period():
     assert LoiterModel.for_l1_period(15.0).flown_radius(80, 0.0) == pytest.approx(91.5, abs=0.5)
     assert LoiterModel.for_l1_period(10.0).flown_radius(80, ALT_AMSL) == pytest.approx(90.4, abs=0.5)
-    # the offset shrinks with a shorter period
-    assert LoiterModel.for_l1_period(10.0).offset_m < LoiterModel.for_l1_period(15.0).offset_m
+    # the offset shrinks with a shorter period (as period^2) and with a larger radius (as 1/R)
+    assert LoiterModel.for_l1_period(10.0).offset_area_m2 == pytest.approx(
+        LoiterModel.for_l1_period(15.0).offset_area_m2 * (10 / 15) ** 2)
+    m = LoiterModel.for_l1_period(15.0)
+    off = [m.flown_radius(c, ALT_AMSL) - m.nav_radius(c, ALT_AMSL) for c in (40, 80, 160)]
+    assert off[0] > off[1] > off[2] > 0
+
+
+def test_small_loiters_match_the_embedded_simulator_trend():
+    # the simulator settles 30/35/40 m commanded at 52.8/56.8/60.8 m (offset * R ~ 1100 m^2)
+    m = LoiterModel.for_l1_period(15.0)
+    for c, sim in ((30, 52.8), (35, 56.8), (40, 60.8)):
+        assert m.flown_radius(c, ALT_AMSL) == pytest.approx(sim, abs=1.0)
+
+
+def test_linear_model_is_still_supported():
+    m = LoiterModel(gain=0.927, offset_m=17.2)
+    assert m.flown_radius(80, ALT_AMSL) == pytest.approx(0.927 * eas2tas(ALT_AMSL) ** 2 * 80 + 17.2)
+    assert m.offset_area_m2 == 0.0
+    with pytest.raises(InputError, match="offset_area_m2"):
+        LoiterModel(offset_area_m2=-1.0)
 
 
 def test_plain_model_is_constant_offset():
@@ -58,7 +78,7 @@ def test_nav_radius_is_scaled_commanded():
 
 
 def test_save_load_round_trip(tmp_path):
-    m = LoiterModel(gain=0.95, offset_m=12.5, use_eas2tas=False)
+    m = LoiterModel(gain=0.95, offset_m=12.5, use_eas2tas=False, offset_area_m2=300.0)
     p = m.save(tmp_path / "model.json")
     assert LoiterModel.load(p) == m
     assert json.loads(p.read_text())["format"] == "loiterpath-loiter-model"

@@ -11,7 +11,8 @@ from conftest import HOME, SENSOR, base_kwargs
 from loiterpath.errors import InputError
 from loiterpath.mission import Plan, make_plan
 from loiterpath.mission.items import MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS
-from loiterpath.mission.loiter_model import LoiterModel
+from loiterpath.mission.loiter_model import LoiterModel, eas2tas
+from loiterpath.mission.turn_radius import l1_trackable_radius_m
 from loiterpath.mission.planner import local_frame
 from loiterpath.mission.quantize import is_representable_loiter_radius
 
@@ -35,13 +36,15 @@ def test_end_to_end_ardupilot_arcs():
     alt_amsl = HOME[2] + plan.loiter_alt_m
     assert model.flown_radius(plan.commanded_radius_m, alt_amsl) == pytest.approx(plan.circle_radius_m)
     assert abs(plan.circle_radius_m - 120.0) < 1.0
-    # SITL plane: L1-limited turn radius, raised to a whole-metre arc command
-    assert 39.4 <= plan.turn_radius_m < 40.5
+    # SITL plane: L1-limited turn radius (at the true airspeed), raised to a whole-metre arc command
+    tas = plan.extra["true_airspeed_ms"]
+    assert tas == pytest.approx(22.0 * eas2tas(alt_amsl))
+    assert l1_trackable_radius_m(tas) <= plan.turn_radius_m < l1_trackable_radius_m(tas) + 1.5
     assert model.flown_radius(plan.extra["arc_commanded_radius_m"], alt_amsl) == pytest.approx(plan.turn_radius_m)
     # time = length / ground speed (no wind)
     assert plan.expected_length_m == pytest.approx(plan.path.length)
-    assert plan.expected_time_s == pytest.approx(plan.path.length / 22.0)
-    assert plan.groundspeed_ms == pytest.approx(22.0)
+    assert plan.expected_time_s == pytest.approx(plan.path.length / tas)
+    assert plan.groundspeed_ms == pytest.approx(tas)
     # the last recorded waypoint is the arrival point
     wx, wy = _local(plan, plan.waypoints[-1, 0], plan.waypoints[-1, 1])
     assert math.hypot(wx - x, wy - y) < 0.01
@@ -75,7 +78,8 @@ def test_px4_plan():
     assert tgt.command == MAV_CMD_NAV_LOITER_TIME
     # time from turns, the flown radius and the ground speed; PX4 model: flown = commanded
     assert plan.circle_radius_m == pytest.approx(120.0, abs=1e-4)
-    assert tgt.param1 == pytest.approx(2 * 2 * math.pi * plan.circle_radius_m / 22.0, rel=1e-6)
+    tas = 22.0 * eas2tas(HOME[2] + 120.0)
+    assert tgt.param1 == pytest.approx(2 * 2 * math.pi * plan.circle_radius_m / tas, rel=1e-6)
 
 
 def test_wind_changes_time_and_radius():
@@ -125,8 +129,9 @@ def test_frame_is_cached():
     (dict(home=(1.0, 2.0)), "home"), (dict(heading_deg=float("nan")), "heading_deg"),
     (dict(loiter_alt_m="high"), "loiter_alt_m"), (dict(loiter_model="model.json"), "loiter_model"),
     (dict(start_lat=10.0), "km from the sensor"),
-    (dict(turn_radius_m=25.0, bank_limit_deg=None), "turn_radius_m.*3 commanded radii"),
-    (dict(radius_m=24.0, turn_radius_m=20.0, bank_limit_deg=None, encoding="waypoints"), "radius_m.*3 commanded"),
+    (dict(turn_radius_m=38.0, bank_limit_deg=None), "turn_radius_m.*3 commanded radii"),
+    (dict(turn_radius_m=25.0, bank_limit_deg=None), "turn_radius_m.*tighter than any commanded loiter"),
+    (dict(radius_m=38.0, turn_radius_m=30.0, bank_limit_deg=None, encoding="waypoints"), "radius_m.*3 commanded"),
 ])
 def test_bad_input_names_the_argument(over, match):
     with pytest.raises(InputError, match=match):

@@ -22,14 +22,18 @@ def test_bank_radius_formula():
 def test_l1_distance_matches_reference_figure():
     # reference: "L1 distance is about 79 m here" at 22 m/s, period 15, damping 0.75
     assert l1_distance_m(22.0, 15.0, 0.75) == pytest.approx(78.8, abs=0.1)
-    assert l1_trackable_radius_m(22.0) == pytest.approx(39.4, abs=0.1)
+    # L1 / (4 zeta^2) * (1 + Kx K / V^2), plus 5 %
+    assert l1_trackable_radius_m(22.0, margin=0.0) == pytest.approx(78.8 / 2.25 * (1 + 184.2 / 484), rel=1e-3)
+    assert l1_trackable_radius_m(22.0) == pytest.approx(1.05 * l1_trackable_radius_m(22.0, margin=0.0))
 
 
 def test_trackable_radius_separates_the_measured_cases():
-    # 49 m arcs tracked well, 30 m arcs did not, at 22-23.5 m/s with period 15
+    # 49 m arcs tracked well (they sat on the limit), 30 m arcs did not, at 22-23.5 m/s, period 15
     for gs in (22.0, 23.5):
-        r = l1_trackable_radius_m(gs, 15.0, 0.75)
-        assert 30.0 < r < 49.0
+        r = l1_trackable_radius_m(gs, 15.0, 0.75, margin=0.0)
+        assert 45.0 < r < 51.0 and r > 1.5 * 30.0
+    # a shorter period tracks tighter
+    assert l1_trackable_radius_m(22.0, 10.0) < l1_trackable_radius_m(22.0, 15.0)
 
 
 def test_sitl_plane_is_l1_limited():

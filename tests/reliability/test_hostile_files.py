@@ -121,8 +121,8 @@ def mutated(draw, data: bytes) -> bytes:
 
 
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-2**70, 2**70) | st.floats(allow_nan=False)
-    | st.sampled_from([1e308, -1e308, 0.0, -0.0, 1e-320]) | st.text(max_size=12),
+    st.none() | st.booleans() | st.integers(-2**70, 2**70) | st.floats()
+    | st.sampled_from([1e308, -1e308, 0.0, -0.0, 1e-320, math.inf, -math.inf, math.nan]) | st.text(max_size=12),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
     max_leaves=8)
 
@@ -152,7 +152,7 @@ def json_mutated(draw, data: bytes) -> bytes:
             del parent[path[-1]]
         else:
             parent[path[-1]] = draw(json_values)
-    text = json.dumps(doc, allow_nan=draw(st.booleans()))
+    text = json.dumps(doc)          # NaN and Infinity come out as bare tokens: readers must cope
     return text.encode()
 
 

@@ -120,8 +120,9 @@ def test_square_corner_cut_and_overshoot_match_sitl():
 @pytest.mark.parametrize("k", range(len(ROUTES)))
 def test_sampled_route_crosstrack_in_sitl_range(k):
     path = ROUTES[k]
-    f, xt = fly_route(path, sampled_mission(path, 25.0))
-    assert f.mode[-1] == AUTO or RTL in f.mode  # finished the route
+    mission = sampled_mission(path, 25.0)
+    f, xt = fly_route(path, mission)
+    assert any(e.kind == "reached" and e.seq == len(mission) - 1 for _, e in f.events)  # flew it all
     assert 9.0 <= rms(xt) <= 34.0, rms(xt)
     assert 25.0 * 0.9 <= xt.max() <= 50.0 * 1.1, xt.max()
 
@@ -451,3 +452,30 @@ def test_do_jump_repeats_then_continues():
     f = fly(v, until_s=400.0, stop=lambda veh, ev: veh.mode == RTL)
     reached = [e.seq for _, e in f.events if e.kind == "reached"]
     assert reached == [1, 2, 1, 2, 4]
+
+
+def test_loiter_circle_and_takeoff_modes():
+    # LOITER: circles where it was when the mode was entered, at WP_LOITER_RAD, clockwise
+    v = airborne_vehicle(0.0, 0.0, 0.0)
+    fly(v, until_s=2.0)
+    x0, y0 = v.state().x_m, v.state().y_m
+    assert v.set_mode(12)
+    f = fly(v, until_s=250.0)
+    m = f.t > 150.0
+    assert abs(np.hypot(f.x[m] - x0, f.y[m] - y0).mean() - 96.8) < 4.0
+    # CIRCLE: a fixed bank of ROLL_LIMIT_DEG / 3 to the right
+    v = airborne_vehicle(0.0, 0.0, 0.0)
+    assert v.set_mode(1)
+    fly(v, until_s=30.0)
+    s = v.state()
+    assert s.nav_roll_deg == pytest.approx(65.0 / 3.0)
+    assert s.roll > 0.0
+    # TAKEOFF: from the ground to TKOFF_ALT, then a loiter ahead
+    v = SimVehicle(*HOME, params={"TKOFF_ALT": 40.0})
+    assert v.set_mode(13)
+    assert v.arm()[0]
+    f = fly(v, until_s=150.0)
+    s = v.state()
+    assert not s.on_ground and abs(s.rel_alt_m - 40.0) < 3.0
+    assert any("Takeoff complete" in e.text for _, e in f.events)
+    assert f.y.max() > 150.0  # climbed out northwards (the initial heading) first
