@@ -130,6 +130,9 @@ def main(argv=None) -> int:
     ts = np.mean([row[1] for row in rows])
     ratio_b = np.mean([row[3] / row[2] for row in rows])
     ratio_s = np.mean([row[3] / row[1] for row in rows])
+    td = np.mean([row[3] for row in rows])
+    print(f"DBM(360) evaluates 2 x 360 arrival poses per problem: {td / 720 * 1e9:.0f} ns per config-to-config "
+          f"solution (six words each)")
     print(f"targets: batch ~1 us/problem (measured {tb * 1e6:.2f}), DBM/batch >= 700 (measured {ratio_b:.0f}); "
           f"scalar ~20 us (measured {ts * 1e6:.1f}), DBM/scalar >= 35 (measured {ratio_s:.1f})")
     return 0

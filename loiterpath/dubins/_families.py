@@ -36,6 +36,8 @@ ARC_SNAP = 1e-13
 TOL_REL = 64.0 * 2.220446049250313e-16
 #: A verified path must end this close to the circle (relative to scale) with the right heading.
 VERIFY_REL = 1e-9
+#: Verification passes: the tolerances above, then (only if no candidate passed) 1000 times them.
+VERIFY_RELAX = (1.0, 1e3)
 #: Candidates within this relative length of the shortest tie; the earliest family wins.
 TIE_REL = 1e-12
 
@@ -146,17 +148,18 @@ def single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s, sigma, tol):
     return [(ops.where(ok, a, INF), a, 0.0, 0.0)]
 
 
-def csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol):
+def csc_line(ops, c1x, c1y, power, hx, hy, rho, s1, asg, tol):
     """First arc (turn ``s1``) onto one of the two lines through the origin tangent to its circle.
 
-    Returns (ok, a, arc1): ``a`` is the signed position (m) of the tangent point along the line,
-    ``arc1`` the first arc's length (m)."""
-    ok = R1 >= rho - tol
-    R1sq = R1 * R1
-    a = asg * ops.sqrt(ops.pos((R1 - rho) * (R1 + rho)))
-    R1s = ops.where(R1sq > 0.0, R1sq, 1.0)
-    ux = (a * c1x + s1 * rho * c1y) / R1s
-    uy = (a * c1y - s1 * rho * c1x) / R1s
+    ``power`` = |c1|^2 - rho^2 is the origin's power with respect to the start circle (from
+    :func:`context`, free of the cancellation of |c1|^2 - rho^2 when the origin is near the circle).
+    Returns (ok, a, arc1): ``a`` = +-sqrt(power) is the signed position (m) of the tangent point
+    along the line, ``arc1`` the first arc's length (m)."""
+    ok = power >= -2.0 * rho * tol
+    a = asg * ops.sqrt(ops.pos(power))
+    R1sq = a * a + rho * rho
+    ux = (a * c1x + s1 * rho * c1y) / R1sq
+    uy = (a * c1y - s1 * rho * c1x) / R1sq
     return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy, snap_angle(tol, rho))
 
 
@@ -356,28 +359,31 @@ def integrate(ops, px, py, th, rho, kinds, lengths):
     """End pose (x, y, theta) after segments of turn signs ``kinds`` (+1 L, -1 R, 0 S) and
     ``lengths`` (m) from (px, py, th)."""
     x, y = px, py
+    c0 = ops.cos(th)
+    s0 = ops.sin(th)
     if ops.scalar:
         for s, ln in zip(kinds, lengths):
             if s == 0:
-                x = x + ln * ops.cos(th)
-                y = y + ln * ops.sin(th)
+                x = x + ln * c0
+                y = y + ln * s0
                 th = th + s * ln / rho
             else:
-                th2 = th + s * ln / rho
-                x = x + s * rho * (ops.sin(th2) - ops.sin(th))
-                y = y - s * rho * (ops.cos(th2) - ops.cos(th))
-                th = th2
+                th = th + s * ln / rho
+                c2 = ops.cos(th)
+                s2 = ops.sin(th)
+                x = x + s * rho * (s2 - s0)
+                y = y - s * rho * (c2 - c0)
+                c0, s0 = c2, s2
         return x, y, th
     for s, ln in zip(kinds, lengths):
-        ks = ops.where(s == 0, 1.0, s)
-        th2 = th + s * ln / rho
-        sx = x + ln * ops.cos(th)
-        sy = y + ln * ops.sin(th)
-        axx = x + ks * rho * (ops.sin(th2) - ops.sin(th))
-        ayy = y - ks * rho * (ops.cos(th2) - ops.cos(th))
-        x = ops.where(s == 0, sx, axx)
-        y = ops.where(s == 0, sy, ayy)
-        th = th2
+        straight = s == 0
+        ks = ops.where(straight, 1.0, s)
+        th = th + s * ln / rho
+        c2 = ops.where(straight, c0, ops.cos(th))
+        s2 = ops.where(straight, s0, ops.sin(th))
+        x = ops.where(straight, x + ln * c0, x + ks * rho * (s2 - s0))
+        y = ops.where(straight, y + ln * s0, y - ks * rho * (c2 - c0))
+        c0, s0 = c2, s2
     return x, y, th
 
 
@@ -457,8 +463,8 @@ def evaluate(ops, name: str, params: tuple, ctx: dict) -> list[tuple]:
     hx, hy, r, rho, tol = ctx["hx"], ctx["hy"], ctx["r"], ctx["rho"], ctx["tol"]
     if name == "csc":
         s1, asg = params
-        c1x, c1y, R1 = ctx[("c1", s1)]
-        ok, a, arc1 = csc_line(ops, c1x, c1y, R1, hx, hy, rho, s1, asg, tol)
+        c1x, c1y, _ = ctx[("c1", s1)]
+        ok, a, arc1 = csc_line(ops, c1x, c1y, ctx[("power", s1)], hx, hy, rho, s1, asg, tol)
         if ops.scalar and not ok:
             return _NONE4
         out = []
@@ -486,22 +492,28 @@ _NONE2 = [(INF, 0.0, 0.0, 0.0)] * 2
 
 
 def context(ops, px, py, hx, hy, r, rho, tol) -> dict:
-    """The shared per-problem quantities (start circles of both turn signs)."""
+    """The shared per-problem quantities: the start circles of both turn signs, ("c1", s) ->
+    (c1x, c1y, |c1|), and the origin's power with respect to them, ("power", s)."""
     ctx = {"px": px, "py": py, "hx": hx, "hy": hy, "r": r, "rho": rho, "tol": tol}
+    d2 = px * px + py * py
+    cr = 2.0 * rho * (hx * py - hy * px)
     for s in (1.0, -1.0):
         c1x, c1y = turn_center(px, py, hx, hy, rho, s)
         ctx[("c1", s)] = (c1x, c1y, ops.sqrt(c1x * c1x + c1y * c1y))
+        ctx[("power", s)] = d2 + s * cr  # |c1|^2 - rho^2 with |(hx, hy)| = 1
     return ctx
 
 
 def tolerances(ops, x0, y0, cx, cy, px, py, r, rho):
-    """(scale, tol, vtol, htol): problem scale (m), construction and verification tolerances (m),
-    including the rounding of the translation to the circle's frame, and the verification's
-    heading tolerance (rad)."""
+    """(scale, tol, vtol, htol, hslope): problem scale (m), construction and verification
+    tolerances (m), including the rounding of the translation to the circle's frame, and the
+    verification's heading tolerance htol + hslope * length (rad; a turn snapped to 0 by up to
+    :func:`snap_angle` tilts everything after it, and the lever arm moves the arrival point)."""
     d = ops.sqrt(px * px + py * py)
     scale = ops.where(d > r, d, r)
     scale = ops.where(scale > rho, scale, rho)
     mag = abs(x0) + abs(y0) + abs(cx) + abs(cy)
     rnd = 2.0 * 2.220446049250313e-16 * mag
     tol = TOL_REL * scale + rnd
-    return scale, tol, VERIFY_REL * scale + 10.0 * rnd, 2.0 * snap_angle(tol, rho) + tol / r
+    snap = snap_angle(tol, rho)
+    return scale, tol, VERIFY_REL * scale + 10.0 * rnd, 2.0 * snap + 2.0 * tol / r, 2.0 * snap / r

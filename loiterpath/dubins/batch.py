@@ -57,7 +57,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     py = y0 - cy
     hx = np.cos(th0)
     hy = np.sin(th0)
-    scale, tol, vtol, htol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
+    scale, tol, vtol, htol, hslope = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     Ls, segs, codes, sigmas = [], [], [], []
     best = None
@@ -71,14 +71,13 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
         if need is None:
             found = fam.evaluate(ops, name, params, ctx)
         else:
-            m = 1 + max(o[0] for o in outputs)
             idx = np.flatnonzero(need)
             if idx.size:
                 sub = {key: (tuple(v[idx] for v in val) if isinstance(key, tuple) else val[idx])
                        for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
                 found = fam._put(idx, n, fam.evaluate(ops, name, params, sub))
             else:
-                found = [(np.full(n, np.inf), 0.0, 0.0, 0.0)] * m
+                continue  # no row has this family: leave its slots out (order is kept)
         for i, code, sigma in outputs:
             L, a1, a2, a3 = found[i]
             Ls.append(L)
@@ -96,21 +95,35 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     cols = np.arange(n)
     chosen = np.zeros(n, dtype=np.int64)
     todo = cols
-    while todo.size:
-        Lt = L[:, todo]
-        lmin = Lt.min(axis=0)
-        if not np.all(np.isfinite(lmin)):
-            raise RuntimeError("no candidate path verified (internal error); please report the inputs")
-        thr = lmin + fam.TIE_REL * (lmin + scale[todo])
-        j = np.argmax(Lt <= thr, axis=0)
-        sg = seg[j, :, todo]
-        kinds = _SIGN[code_arr[j]]
-        x, y, th = fam.integrate(ops, px[todo], py[todo], th0[todo], rho[todo],
-                                 kinds.T, sg.T)
-        good = fam.verify(ops, x, y, th, r[todo], sig_arr[j], vtol[todo], htol[todo])
-        chosen[todo[good]] = j[good]
-        L[j[~good], todo[~good]] = np.inf
-        todo = todo[~good]
+    L0 = L.copy()
+    for relax in fam.VERIFY_RELAX:  # a relaxed second pass only where nothing verified (never seen)
+        if relax != fam.VERIFY_RELAX[0]:
+            L[:, todo] = L0[:, todo]
+        exhausted = []
+        while todo.size:
+            Lt = L[:, todo]
+            lmin = Lt.min(axis=0)
+            done = ~np.isfinite(lmin)
+            if done.any():
+                exhausted.append(todo[done])
+                todo = todo[~done]
+                Lt = Lt[:, ~done]
+                lmin = lmin[~done]
+                if not todo.size:
+                    break
+            thr = lmin + fam.TIE_REL * (lmin + scale[todo])
+            j = np.argmax(Lt <= thr, axis=0)
+            sg = seg[j, :, todo]
+            kinds = _SIGN[code_arr[j]]
+            x, y, th = fam.integrate(ops, px[todo], py[todo], th0[todo], rho[todo], kinds.T, sg.T)
+            htol_j = htol[todo] + hslope[todo] * Lt[j, np.arange(todo.size)]
+            good = fam.verify(ops, x, y, th, r[todo], sig_arr[j], relax * vtol[todo], relax * htol_j)
+            chosen[todo[good]] = j[good]
+            L[j[~good], todo[~good]] = np.inf
+            todo = todo[~good]
+        todo = np.concatenate(exhausted) if exhausted else todo
+    if todo.size:
+        raise RuntimeError("no candidate path verified (internal error); please report the inputs")
     return sig_arr[chosen], code_arr[chosen], seg[chosen, :, cols]
 
 

@@ -55,7 +55,7 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
     hx = math.cos(th0)
     hy = math.sin(th0)
     ops = fam.SCALAR
-    scale, tol, vtol, htol = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
+    scale, tol, vtol, htol, hslope = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
     cands = []
     best = fam.INF
@@ -77,16 +77,18 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
                 cands.append((cand[0], sigma, codes, cand[1:]))
                 if cand[0] < best:
                     best = cand[0]
-    while cands:
-        lmin = min(c[0] for c in cands)
-        thr = lmin + fam.TIE_REL * (lmin + scale)
-        i = next(j for j, c in enumerate(cands) if c[0] <= thr)
-        L, sigma, codes, segs = cands[i]
-        kinds = tuple(fam.CODE_SIGN[c] for c in codes)
-        x, y, th = fam.integrate(ops, px, py, th0, rho, kinds, segs)
-        if fam.verify(ops, x, y, th, r, sigma, vtol, htol):
-            return sigma, codes, segs
-        del cands[i]
+    for relax in fam.VERIFY_RELAX:  # a relaxed second pass only if nothing verifies (never seen)
+        left = list(cands)
+        while left:
+            lmin = min(c[0] for c in left)
+            thr = lmin + fam.TIE_REL * (lmin + scale)
+            i = next(j for j, c in enumerate(left) if c[0] <= thr)
+            L, sigma, codes, segs = left[i]
+            kinds = tuple(fam.CODE_SIGN[c] for c in codes)
+            x, y, th = fam.integrate(ops, px, py, th0, rho, kinds, segs)
+            if fam.verify(ops, x, y, th, r, sigma, relax * vtol, relax * (htol + hslope * L)):
+                return sigma, codes, segs
+            del left[i]
     raise RuntimeError("no candidate path verified (internal error); please report the inputs")
 
 

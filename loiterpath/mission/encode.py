@@ -11,28 +11,36 @@ Encodings (``docs/encodings.md`` has the reasoning):
     Each turn of the path is a ``NAV_LOITER_TURNS`` with 0 turns around the arc's centre, radius
     commanded so that the *flown* radius is the planned turn radius (by the loiter model),
     direction from the turn (R = clockwise = positive), param4 = 1 so the leg after it is tracked
-    from where the aircraft leaves the circle. A straight is a ``NAV_WAYPOINT`` at its end, with
-    an explicit acceptance radius (param2) of half a second of flight: ArduPlane's automatic one
-    (``min(WP_RADIUS, L1)`` scaled by the turn, 50-80 m before a 90 deg turn to the next loiter's
-    centre) can start the loiter more than 3 commanded radii from its centre, and then ArduPlane
-    flies towards the centre before circling (``Plane::update_loiter_update_nav``). How
-    ArduPlane (master, 2025: ArduPlane/commands_logic.cpp ``verify_loiter_turns``, mode_loiter.cpp
-    ``isHeadingLinedUp``) leaves a 0-turn LOITER_TURNS: once on the circle and past a first sliver
-    of angle, it projects the aircraft onto the circle it steers to (the commanded radius times
-    EAS2TAS^2, the loiter model's ``nav_radius``) and exits when the tangent there is within 10 deg
-    of the bearing from that point to the *next nav item* (for a next item inside that circle: the
-    tangent at the item's bearing, advanced by a small chord angle). So:
+    from where the aircraft leaves the circle. A straight is a ``NAV_WAYPOINT`` at its end.
 
-    * arc followed by a straight: the next item is the straight's end, and the exit comes where
-      the tangent points at it, a few degrees before the arc's end (the nav circle is smaller than
-      the flown one) plus up to the 10 deg tolerance; the straight to the same point then cuts
-      the corner by about 1 m on long straights, up to 4 m on straights shorter than the radius;
-    * arc followed by another arc (CCC and CC junctions) or ending the path: pointing at the next
-      loiter's centre would exit 60 deg early, so an *exit marker* ``NAV_WAYPOINT`` follows the
-      loiter: on (just inside) the nav circle, ``EXIT_LEAD_DEG`` (10 deg, the tolerance) plus the
-      chord angle beyond the arc's end, so the exit test fires as the aircraft reaches the arc's
-      end. Its acceptance radius (param2) is set to cover the distance from the arc's end, so it
-      completes at once and the next loiter (or the target) starts at the junction.
+    How ArduPlane leaves a 0-turn LOITER_TURNS (ArduPlane/commands_logic.cpp
+    ``verify_loiter_turns``, mode_loiter.cpp ``isHeadingLinedUp``): only once its L1 loop is on
+    the circle (``reached_loiter_target``) and has swept a sliver of angle, and then when it heads
+    within 10 deg of the *next nav item*. Master (2025) measures that heading at the aircraft's
+    position projected onto the circle it steers to (commanded x EAS2TAS^2, the loiter model's
+    ``nav_radius``) as that circle's tangent; older releases (and the embedded simulator) use the
+    aircraft's own position and ground course, and leave at once when the next item lies within
+    1.05 WP_LOITER_RAD of the centre. One layout serves both:
+
+    * every exit target lies ``EXIT_TARGET_DISTANCE_M`` (200 m) or more ahead of the arc's end on
+      the tangent there: far outside any WP_LOITER_RAD, and far enough that the gap between the
+      flown and the nav circle moves the exit by only a few degrees;
+    * arc followed by a straight: the straight's end waypoint is the target; for a straight
+      shorter than 200 m it is pushed ahead along the straight and its acceptance radius (param2)
+      reaches back to the real end. The exit comes up to the 10 deg tolerance early (plus a few
+      degrees on master); the leg from the exit point cuts the corner by about a metre;
+    * arc followed by another arc (CC and CCC junctions) or ending the path: an *exit marker*
+      ``NAV_WAYPOINT`` 200 m ahead on the tangent (between the flown and the nav circle), turned
+      10 deg further round the turn so the 10 deg test fires at the arc's end; its acceptance
+      radius covers the distance back, so it completes at once and the next loiter (or the
+      target) starts at the junction.
+
+    Straight ends hand over to the next loiter half a second of flight before the junction
+    (param2): ArduPlane's automatic acceptance, ``min(WP_RADIUS, L1)`` scaled by the turn (50-80 m
+    before a 90 deg turn to the next loiter's centre), can start a loiter more than 3 commanded
+    radii from its centre, and then ArduPlane flies towards the centre first
+    (``Plane::update_loiter_update_nav``); in the embedded simulator the lead also halves the
+    overshoot into each turn.
 
 ``waypoints`` (any autopilot; the PX4 default)
     The path sampled into ``NAV_WAYPOINT`` (see :mod:`loiterpath.mission.sampling`), param2 0
@@ -68,7 +76,9 @@ ENCODINGS = ("arcs", "waypoints")
 #: The encoding that flies closest to the plan, per autopilot (docs/encodings.md): on ArduPlane
 #: SITL ``arcs`` tracked six routes within 2-8 m RMS where 25 m waypoints missed by 9-34 m (its L1
 #: loop steers along the current leg and cannot follow short legs round tight turns, but its loiter
-#: controller follows a circle); PX4 has no 0-turn LOITER_TURNS, so it gets ``waypoints``.
+#: controller follows a circle); PX4 has no 0-turn LOITER_TURNS, so it gets ``waypoints``. The
+#: planner also picks ``waypoints`` on ArduPilot for a path that reverses its turn without a
+#: straight between (RL/LR), which the loiter law overshoots (docs/encodings.md).
 DEFAULT_ENCODING = {"ardupilot": "arcs", "px4": "waypoints"}
 AFTER = ("loiter", "rtl")
 #: ArduPlane's loiter-exit heading tolerance on the first circle (deg).
@@ -249,7 +259,8 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         rows.add(ROLE_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
     s_j = bounds[1:] if len(segs) else np.array([0.0])
     xy_j = np.asarray(poses[1:] if len(segs) else poses[:1])[:, :2]
-    pts = np.column_stack([xy_j, np.broadcast_to(np.asarray(alt_at(np.asarray(s_j)), dtype=float), s_j.shape)])
+    alts = np.asarray(alt_at(np.asarray(s_j, dtype=float)), dtype=float)
+    pts = np.column_stack([xy_j, alts if alts.shape == s_j.shape else np.full(s_j.shape, float(alts))])
     return rows, pts
 
 
@@ -315,9 +326,9 @@ def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str
         items.insert(0, home_item(home))
         roles.insert(0, ROLE_HOME)
     mission = Mission(items=tuple(items), autopilot=autopilot)
-    for it in mission.items:
-        if it.has_nan():  # pragma: no cover - guarded by construction
-            raise InputError("internal error: a mission item holds NaN")
+    if not all(math.isfinite(v) for it in items for v in (it.param1, it.param2, it.param3, it.param4,
+                                                          it.lat_deg, it.lon_deg, it.alt_m)):
+        raise InputError("internal error: a mission item holds NaN or inf")  # pragma: no cover
     pts.setflags(write=False)
     return Encoded(mission=mission, waypoints_local=pts, roles=tuple(roles),
                    arc_commanded_radius_m=arc_commanded_radius_m if encoding == "arcs" else None)

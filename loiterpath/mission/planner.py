@@ -16,7 +16,9 @@ What the planner does, in order:
    model at the loiter altitude AMSL) is closest to ``radius_m``; the plan targets that flown
    circle (``circle_radius_m``) and commands that value (``commanded_radius_m``);
 4. solves the shortest Dubins path to that circle (``loiterpath.dubins.shortest_path_to_circle``);
-5. ramps the altitude (:mod:`.sampling`) and encodes the mission (:mod:`.encode`);
+5. ramps the altitude (:mod:`.sampling`) and encodes the mission (:mod:`.encode`); with no
+   encoding asked for, an ArduPilot path that reverses its turn without a straight between (RL,
+   LR) is encoded as ``waypoints``, which flies it closer than ``arcs`` (docs/encodings.md);
 6. computes the expected length and time (ground speed along each heading in the wind).
 """
 
@@ -163,6 +165,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         raise InputError(f"direction must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
     if after not in AFTER:
         raise InputError(f"after must be one of {', '.join(AFTER)}, got {after!r}")
+    encoding_asked = encoding
     encoding = check_encoding(encoding, autopilot)
     turns = _num("turns", turns, nonneg=True)
     if autopilot == "ardupilot" and (turns != int(turns) or turns > 255):
@@ -298,9 +301,18 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     length = path.length
     kinds = path.word
     if encoding == "arcs" and any(a + b in ("RL", "LR") for a, b in zip(kinds, kinds[1:])):
-        notes.append(f"path {kinds} reverses its turn without a straight between: ArduPlane's L1 loop "
-                     f"overshoots such junctions (about 0.4 x the turn radius at the smallest trackable "
-                     f"radius in the embedded simulator, 0.15 x at 1.5 x that radius)")
+        if encoding_asked is None:
+            # a turn reversal without a straight: ArduPlane's loiter law overshoots it and short
+            # arcs after it can cost a whole extra circle; waypoints fly such paths closer
+            encoding, arc_cmd, arc_nav = "waypoints", None, None
+            notes = [n for n in notes if not n.startswith("turn radius raised")]
+            notes.append(f"encoding: waypoints, because the path ({kinds}) reverses its turn without a "
+                         "straight between, which the arcs encoding flies poorly")
+        else:
+            notes.append(f"path {kinds} reverses its turn without a straight between: ArduPlane's L1 loop "
+                         "overshoots such junctions (about 0.4 x the turn radius at the smallest trackable "
+                         "radius in the embedded simulator) and a short arc after one can cost a whole "
+                         "extra circle; the waypoints encoding flies such paths closer")
 
     # ---- altitude, sampling, encoding ------------------------------------------------------------
     _, reached, grad = altitude_profile(np.array([length]), length, start_alt_m, loiter_alt_m,

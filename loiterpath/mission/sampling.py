@@ -9,7 +9,7 @@ tolerance: ``ds = 2 rho acos(1 - tol / rho)``. An L1 follower, though, only ever
 ``L1`` ahead on its *current* leg; legs much shorter than ``L1`` make it chase its own leg switches
 and it falls outside the turn. The SITL figures show it (49 m arcs in 25 m steps: 9-34 m RMS;
 30 m arcs in 10 m steps: worse, 27-50 m RMS), and so does the follower in
-``tests/mission/l1_follower.py`` (max deviation 39 m with 25 m steps on 39 m arcs, 31 m with
+``tests/mission/l1_follower.py`` (on 39 m turns: max deviation 39 m with 25 m steps, 31 m with
 0.75 L1 steps). So the arc step is at least ``ARC_STEP_L1_FRACTION * L1`` when the L1 distance
 is known, and at most a quarter turn; each arc is cut into equal pieces no longer than that. Straights need no interior points. Every junction
 between segments is a waypoint, and the last waypoint is the arrival point on the target circle.

@@ -63,6 +63,9 @@ def _finite(name: str, value, *, positive: bool = False, nonneg: bool = False) -
 
 def wind_vector(wind_ms) -> tuple[float, float]:
     """Validate a wind velocity (east, north) in m/s; returns it as a float pair."""
+    if isinstance(wind_ms, tuple) and len(wind_ms) == 2 and all(type(v) in (int, float) for v in wind_ms):
+        if all(math.isfinite(v) for v in wind_ms):
+            return (float(wind_ms[0]), float(wind_ms[1]))
     try:
         w = np.asarray(wind_ms, dtype=float)
     except (TypeError, ValueError):

@@ -127,6 +127,15 @@ def test_half_circle_onto_the_circle():
     assert p.end[0] == pytest.approx(1.0) and abs(p.end[1]) < 1e-12
 
 
+def test_start_just_past_the_centre_on_its_line():
+    # The start line passes through the centre and the centre lies (to rounding) on the start's
+    # turn circle: the tangent length from the centre, 1e-11 m, must not cancel to 0 (a full loop).
+    for t in (0.0, 5600.0):
+        p = shortest_path_to_circle((1e-11, t, 0.0), (0.0, t), 3.0, 1.0, "cw")
+        assert p.word == "SR"
+        assert p.length == pytest.approx(math.sqrt(3) - 1e-11 + 2 * math.pi / 3, rel=1e-15)
+
+
 def test_already_on_the_circle():
     p = shortest_path_to_circle((1.0, 0.0, math.pi / 2), (0, 0), 1.0, 0.3, "ccw")
     assert p.word == "" and p.length == 0.0 and p.direction == "ccw"

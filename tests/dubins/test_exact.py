@@ -236,3 +236,42 @@ def test_small_problems_against_brute_force(x, y, th, r, rho, direction):
     p = solve((x * r, y * r, th), (0.0, 0.0), r, rho, direction)
     b = brute_force_to_circle((x * r, y * r, th), (0.0, 0.0), r, rho, direction)
     assert abs(p.length - b) <= REL * max(b, rho), (p.length, b, p.word)
+
+
+# ------------------------------------------------------------------------------- degenerate starts
+
+DEGENERATE = [
+    (dx, dy, th, r, rho, direction)
+    for dx, dy in ((0.0, 0.0), (1e-11, 0.0), (-1e-11, 0.0), (0.0, 1e-11), (1e-9, -1e-9), (1e-6, 0.0))
+    for th in (0.0, math.pi / 2, 1.0)
+    for r, rho in ((3.0, 1.0), (1.0, 3.0), (2.0, 2.0))
+    for direction in ("cw", "ccw")
+]
+
+
+@pytest.mark.parametrize("dx,dy,th,r,rho,direction", DEGENERATE)
+def test_start_at_or_next_to_the_centre(dx, dy, th, r, rho, direction):
+    """Every straight through a start at the centre passes through the centre (found by hypothesis:
+    start (1e-11, 0, 0), centre (0, 0), r = 3, rho = 1, cw)."""
+    start = (dx, dy, th)
+    p = solve(start, (0.0, 0.0), r, rho, direction)
+    b = brute_force_to_circle(start, (0.0, 0.0), r, rho, direction)
+    assert abs(p.length - b) <= REL * max(b, rho), (p.length, b, p.word)
+
+
+AIMED = [
+    (th, r, rho, direction)
+    for th in (0.0, 1e-13, -1e-13, 1e-9, math.pi, math.pi + 1e-13)
+    for r, rho in ((1.0, 2.0), (3.0, 1.0), (2.0, 2.0), (5.0, 0.5))
+    for direction in ("cw", "ccw")
+]
+
+
+@pytest.mark.parametrize("th,r,rho,direction", AIMED)
+def test_start_heading_at_or_next_to_the_centre_line(th, r, rho, direction):
+    """Straight-first (SL/SR) optima and their neighbours (found by hypothesis: start (0, 0, 1e-13),
+    centre (11, 0), r = 1, rho = 2, cw raised "no candidate path verified")."""
+    start = (0.0, 0.0, th)
+    p = solve(start, (11.0, 0.0), r, rho, direction)
+    b = brute_force_to_circle(start, (11.0, 0.0), r, rho, direction)
+    assert abs(p.length - b) <= REL * max(b, rho), (p.length, b, p.word)

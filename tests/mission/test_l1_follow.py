@@ -1,12 +1,12 @@
 """Fly the sampled waypoints through a simple L1 follower and bound the deviation from the path.
 
 Stated bound (the L1 loop, not the sampling, limits it): at 22 m/s with NAVL1_PERIOD 15 /
-damping 0.75 (L1 = 79 m), 65 deg bank and the planner's L1-limited turn radius (0.5 L1, about
-40 m), the follower stays within 0.45 L1 (35 m) of the continuous path everywhere and within
-0.2 L1 (16 m) RMS on every route; with 60 m turns (0.76 L1) within 0.35 L1 (28 m). Measured over
-16 routes: worst 31 m / 25 m, RMS 1-13 m (the worst on the shortest routes, where the first
-turn's overshoot is most of the path). This matches the SITL figures for waypoints (25-50 m
-max, 9-34 m RMS on 49 m arcs), and is why ``arcs`` is the ArduPilot default.
+damping 0.75 (L1 = 79 m), 65 deg bank and the planner's L1-limited turn radius (about 52 m, see
+loiterpath.mission.turn_radius), the follower stays within 0.4 L1 (32 m) of the continuous path
+everywhere and within 0.2 L1 (16 m) RMS on every route; with 60 m turns within 0.35 L1 (28 m).
+Measured over these 16 routes: worst 27 m / 25 m, RMS 2-12 m (the worst on the shortest routes,
+where the first turn's overshoot is most of the path). This matches the SITL figures for
+waypoints (25-50 m max, 9-34 m RMS on 49 m arcs), and is why ``arcs`` is the ArduPilot default.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def _routes(n, seed):
         yield float(lat), float(lon), float(rng.uniform(0, 360))
 
 
-@pytest.mark.parametrize("turn_radius,max_frac,rms_frac", [(None, 0.45, 0.2), (60.0, 0.35, 0.2)])
+@pytest.mark.parametrize("turn_radius,max_frac,rms_frac", [(None, 0.4, 0.2), (60.0, 0.35, 0.2)])
 def test_l1_follower_stays_near_the_path(turn_radius, max_frac, rms_frac):
     frame = local_frame(*SENSOR)
     worst = 0.0

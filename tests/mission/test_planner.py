@@ -141,3 +141,18 @@ def test_bad_input_names_the_argument(over, match):
 def test_keyword_only():
     with pytest.raises(TypeError):
         make_plan(-35.0, 149.0)  # type: ignore[misc]
+
+
+def test_turn_reversal_picks_waypoints_unless_arcs_asked():
+    from loiterpath.geo import LocalFrame
+
+    frame = LocalFrame(HOME[0], HOME[1])
+    slat, slon = frame.to_geodetic(0.0, 0.0)
+    glat, glon = frame.to_geodetic(151.0, -50.0)
+    kw = base_kwargs(start_lat=float(slat), start_lon=float(slon), heading_deg=152.0, sensor_lat=float(glat),
+                     sensor_lon=float(glon), radius_m=150.0, loiter_alt_m=100.0)
+    plan = make_plan(**kw)
+    assert plan.path.word == "RL" and plan.encoding == "waypoints"
+    assert any("reverses its turn" in n for n in plan.notes)
+    forced = make_plan(**kw, encoding="arcs")
+    assert forced.encoding == "arcs" and any("reverses its turn" in n for n in forced.notes)

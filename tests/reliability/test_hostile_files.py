@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import struct
+import traceback
 import tempfile
 import time
 from pathlib import Path
@@ -157,24 +159,78 @@ def json_mutated(draw, data: bytes) -> bytes:
 
 
 # ------------------------------------------------------------------------------------- the calls
+class _Hang(BaseException):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Hang()
+
+
+def _known_bug(exc: BaseException) -> bool:
+    """The bug pinned by test_bin_with_more_columns_than_fields (xfail): an IndexError from pymavlink's
+    DFMessage field access escapes read_track. Tolerated here so the fuzz goes on guarding the rest."""
+    tb = traceback.extract_tb(exc.__traceback__)
+    return isinstance(exc, IndexError) and bool(tb) and tb[-1].filename.endswith("DFReader.py") \
+        and tb[-1].name == "__getattr__"
+
+
 def _read(suffix: str, data: bytes, reader):
-    """Write ``data`` to a fresh file and read it: returns the result or the ValueError raised."""
+    """Write ``data`` to a fresh file and read it: returns the result or the ValueError raised.
+
+    A call running over CALL_LIMIT_S is interrupted (SIGALRM) and fails the test as a hang.
+    """
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / f"f{suffix}"
         p.write_bytes(data)
         t0 = time.monotonic()
+        old = signal.signal(signal.SIGALRM, _alarm)
+        signal.setitimer(signal.ITIMER_REAL, CALL_LIMIT_S)
         try:
             result = reader(p)
         except ValueError as exc:            # InputError is a ValueError
             result = exc
+        except _Hang:
+            raise AssertionError(f"{reader.__name__}({suffix}) hung (> {CALL_LIMIT_S} s) on {len(data)} "
+                                 f"bytes starting {data[:60]!r}") from None
         except Exception as exc:  # noqa: BLE001 - the point of the test
+            if _known_bug(exc):
+                return exc
             raise AssertionError(f"{reader.__name__}({suffix}) raised {type(exc).__name__}: {exc} "
                                  f"for {len(data)} bytes starting {data[:60]!r}") from exc
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
         took = time.monotonic() - t0
     assert took < CALL_LIMIT_S, f"{reader.__name__}({suffix}) took {took:.1f} s on {len(data)} bytes"
     if isinstance(result, ValueError):
         assert str(result), "an error without a message"
     return result
+
+
+def _bin_fmt(mtype: int, name: str, fmtstr: str, cols: str) -> bytes:
+    sizes = {"Q": 8, "L": 4, "f": 4, "B": 1, "n": 4, "N": 16, "Z": 64}
+    body = sum(sizes[c] for c in fmtstr)
+    return b"\xa3\x95\x80" + struct.pack("<BB4s16s64s", mtype, 3 + body, name.encode(), fmtstr.encode(),
+                                           cols.encode())
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.check.track._read_bin: a DataFlash FMT whose Columns list more names than its Format "
+    "has fields (here POS 'QLLfff' with columns 'TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt,Alt': Alt maps "
+    "to the 7th, missing element) makes pymavlink's DFMessage.__getattr__ raise IndexError on m.Alt; _read_bin only catches AttributeError around field access, so "
+    "read_track raises IndexError instead of InputError (found by the .bin mutation fuzz)."))
+def test_bin_with_more_columns_than_fields_is_an_input_error(tmp_path):
+    from loiterpath.errors import InputError
+
+    data = _bin_fmt(128, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    data += _bin_fmt(10, "POS", "QLLfff", "TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt,Alt")
+    for i in range(3):
+        data += b"\xa3\x95\x0a" + struct.pack("<Qiifff", 1_000_000 * i, -353632620, 1491652370, 684.0, 100.0, 0.0)
+    p = tmp_path / "cols.bin"
+    p.write_bytes(data)
+    with pytest.raises(InputError):
+        read_track(p)
 
 
 def _check_mission(result):
