@@ -431,6 +431,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                     link.send(messages[nxt])
                     answered.add(nxt)
                     resent += 1
+                    last_sent, resends_of_last, t_last_send = nxt, 0, 0.0
                     next_resend = time.monotonic() + rtts.interval()
                 continue
             where = (f"at item {last_sent}" if got_request else "in reply to MISSION_COUNT")
@@ -461,7 +462,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
         next_resend = now + rtts.interval()
         if progress is not None:
             progress(len(answered), count, "uploading mission")
-    upload_s = time.monotonic() - t0
+    upload_s = time.monotonic() - t0 - verify_s  # an early verifying download is counted as verify
     if not verify:
         return UploadResult(count=count, verified=False, upload_s=upload_s, verify_s=0.0,
                             requests=requests, repeated_requests=repeats, resent=resent,

@@ -1,20 +1,10 @@
-"""Shared fixtures for the mission tests: a reference scenario near the ArduPlane SITL home."""
+"""Fixtures for the mission tests; shared values live in ``mission_support``."""
 
 from __future__ import annotations
 
 import pytest
 
-HOME = (-35.363262, 149.165237, 584.0)
-SENSOR = (-35.363262, 149.175237)
-
-
-def base_kwargs(**over):
-    """make_plan keyword arguments for a 2-3 km route flown at the SITL figures."""
-    kw = dict(start_lat=-35.3550, start_lon=149.1500, start_alt_m=100.0, heading_deg=90.0,
-              sensor_lat=SENSOR[0], sensor_lon=SENSOR[1], radius_m=120.0, loiter_alt_m=120.0,
-              airspeed_ms=22.0, bank_limit_deg=65.0, home=HOME)
-    kw.update(over)
-    return kw
+from mission_support import base_kwargs
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import HOME, SENSOR, base_kwargs
+from mission_support import HOME, SENSOR, base_kwargs
 from loiterpath.errors import InputError
 from loiterpath.mission import Plan, make_plan
 from loiterpath.mission.items import MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS

@@ -97,10 +97,10 @@ def hostile_datagrams(seed: int, n: int, *, mission: bool = True) -> list[bytes]
         kind = rng.randrange(9)
         sysid = rng.choice([1, 2, 200, 254, 0])       # never 255/190, the good client's identity
         if kind == 0:
-            out.append(bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 300))))
+            out.append(rng.randbytes(rng.randrange(1, 300)))
         elif kind == 1:                                 # MAVLink-looking junk, impossible lengths
             out.append(bytes([rng.choice([0xFD, 0xFE]), rng.randrange(256)]) +
-                       bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 40))))
+                       rng.randbytes(rng.randrange(0, 40)))
         elif kind == 2:                                 # any message id, random payload, right or wrong CRC
             msgid = rng.choice(ids)
             if msgid == mav2.MAVLINK_MSG_ID_SETUP_SIGNING:
@@ -108,7 +108,7 @@ def hostile_datagrams(seed: int, n: int, *, mission: bool = True) -> list[bytes]
             if not mission and mav2.mavlink_map[msgid].msgname.startswith("MISSION_"):
                 continue
             size = mav2.mavlink_map[msgid].unpacker.size
-            payload = bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, size + 1)))
+            payload = rng.randbytes(rng.randrange(0, size + 1))
             out.append(_frame(msgid, payload, seq=rng.randrange(256), sysid=sysid, compid=rng.randrange(256),
                               v1=rng.random() < 0.2 and msgid < 256, bad_crc=rng.random() < 0.4))
         elif kind == 3 and mission:                     # mission/command messages with bad fields
@@ -117,14 +117,14 @@ def hostile_datagrams(seed: int, n: int, *, mission: bool = True) -> list[bytes]
             a = _frame(0, bytes(9), seq=1, sysid=sysid, compid=1)
             out.append(a * rng.randrange(1, 5) + a[: rng.randrange(1, len(a))])
         elif kind == 5:                                 # oversized datagram
-            out.append(b"\xfd" + bytes(rng.getrandbits(8) for _ in range(rng.choice([2000, 30000]))))
+            out.append(b"\xfd" + rng.randbytes(rng.choice([2000, 30000])))
         elif kind == 6:                                 # telemetry flood request with absurd intervals
             for mid in (0, 1, 24, 30, 33, 42, 74, 2, 62, 999, 2**24):
                 m = mav2.MAVLink_command_long_message(1, 1, 511, 0, mid, rng.choice([-5, 0, 1, 2**31, NAN]),
                                                       rng.choice([0, 1, 2, NAN]), 0, 0, 0, 0)
                 out.append(_packed(m, rng, sysid))
         elif kind == 7 and mission:                     # garbage MISSION_ITEM_INT aimed at the vehicle
-            payload = bytearray(rng.getrandbits(8) for _ in range(38))
+            payload = bytearray(rng.randbytes(38))
             payload[32:34] = b"\x01\x01"
             out.append(_frame(mav2.MAVLINK_MSG_ID_MISSION_ITEM_INT, bytes(payload), seq=rng.randrange(256),
                               sysid=sysid, compid=rng.randrange(256)))
