@@ -35,6 +35,14 @@ def _one(args: tuple[str, int, float]) -> RunResult:
     return r
 
 
+def _failure_kind(r: RunResult) -> str:
+    """e.g. "Timeout in verify (stored = sent)": the error class, the phase, what the vehicle holds."""
+    text = str(r.error or "")
+    name = text.split(":")[0] if r.error is not None else r.outcome
+    phase = "verify" if "could not be verified" in text else "upload"
+    return f"{name} in {phase} (stored {'=' if r.stored_matches else '!='} sent)"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=5, help="seeded runs per cell (default 5)")
@@ -65,12 +73,12 @@ def main(argv=None) -> int:
         rs = by_cell[c]
         ok = [r for r in rs if r.ok]
         times = [r.elapsed_s for r in rs]
-        fails = Counter(f"{r.outcome}:{str(r.error).split(':')[0] if r.error else ''}" for r in rs if not r.ok)
+        fails = Counter(_failure_kind(r) for r in rs if not r.ok)
         flagged = [r for r in rs if r.outcome in ("WRONG", "CRASH", "HANG")]
         bad |= bool(flagged)
         if c in MUST_SUCCEED and len(ok) < len(rs):
             missed = True
-        fail_txt = ", ".join(f"{n}x {k.rstrip(':')}" for k, n in sorted(fails.items())) or "-"
+        fail_txt = ", ".join(f"{n}x {k}" for k, n in sorted(fails.items())) or "-"
         print(f"| {c:<22} | {100.0 * len(ok) / len(rs):>7.0f}% | {statistics.median(times):>8.1f} | "
               f"{max(times):>6.1f} | {fail_txt}")
         for r in flagged:

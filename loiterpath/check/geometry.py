@@ -14,20 +14,35 @@ from ..dubins.path import DubinsPath
 TWO_PI = 2.0 * math.pi
 
 
-def distance_to_path(path: DubinsPath, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+#: Length (m) of the lead-in: the start pose's tangent extended backwards, counted as on the path.
+#: A ground station plans from a pose predicted slightly ahead of the aircraft (loiterpath.fly
+#: leads by 15 m plus the latency error), so at the mission start the aircraft is on that line,
+#: behind the path's first point; its distance to the path there is the lateral offset from the
+#: line, not the along-track gap.
+LEAD_IN_M = 100.0
+
+
+def distance_to_path(path: DubinsPath, x: np.ndarray, y: np.ndarray,
+                     lead_in_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Distance (m) of each point to the continuous path, and the arc length (m) of its nearest point.
 
     Exact for every straight segment (projection clamped to the segment) and every arc (radial
     distance when the point's bearing from the arc centre falls within the arc's sweep, otherwise the
-    nearer end point); the minimum over segments. A path without segments is its start point.
+    nearer end point); the minimum over segments. The path is preceded by a straight lead-in of
+    ``lead_in_m`` along the start heading (arc length 0 for points nearest to it; 0 = none). A path
+    without segments is its start point (and its lead-in).
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     best = np.full(x.shape, np.inf)
     best_s = np.zeros(x.shape)
+    x0, y0, th0 = path.start
+    if lead_in_m > 0.0:
+        c, s = math.cos(th0), math.sin(th0)
+        u = np.clip((x - x0) * c + (y - y0) * s, -float(lead_in_m), 0.0)
+        best = np.hypot(x - (x0 + u * c), y - (y0 + u * s))
     if not path.segments:
-        x0, y0, _ = path.start
-        return np.hypot(x - x0, y - y0), best_s
+        return np.minimum(best, np.hypot(x - x0, y - y0)), best_s
     s0 = 0.0
     rho = path.turn_radius
     for seg, pose, centre in zip(path.segments, path.junctions, path.arc_centers()):

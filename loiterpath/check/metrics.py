@@ -18,7 +18,10 @@ Phases of a track, in order:
 
 Transit cross-track error is the exact distance of each sample to the planned path (straight
 segments and arcs, minimum over segments); a sample whose nearest path point is the path's end is
-measured against the path *continued by the circle* (the planned flight goes on around it).
+measured against the path *continued by the circle* (the planned flight goes on around it), and
+one behind the path's start against the path *preceded by a lead-in* (the start heading's line,
+``geometry.LEAD_IN_M`` long): a ground station plans from a pose predicted a little ahead of the
+aircraft, so at the mission start it is on that line, behind the first point.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ import numpy as np
 from ..errors import InputError
 from ..geo import LocalFrame, compass_to_math
 from ..mission.plan import Plan
-from .geometry import TWO_PI, distance_to_path, polar, tangent_heading, wrap_pi
+from .geometry import LEAD_IN_M, TWO_PI, distance_to_path, polar, tangent_heading, wrap_pi
 from .track import Track
 from .verdict import Thresholds
 
@@ -361,7 +364,7 @@ def compute_metrics(plan: Plan, track: Track, limits: Thresholds, start_time_s: 
 
     # cross-track error against the path continued by the circle
     L = plan.path.length
-    d_path, s_along = distance_to_path(plan.path, x, y)
+    d_path, s_along = distance_to_path(plan.path, x, y, lead_in_m=LEAD_IN_M)
     at_end = s_along >= L - 1e-6
     xt = np.where(at_end, np.minimum(d_path, np.abs(r - R)), d_path)
     error = np.where(phase >= PHASE_LOITER, np.abs(r - R), xt)

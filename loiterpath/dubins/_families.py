@@ -244,7 +244,11 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
     cross(c1, c3)^2 + D^4/16 - rho^2 D^2 = 0 (D = |c3 - c1|) is quadratic in D^2. It is solved in
     the shifted unknowns v = D^2 - (R1-K)^2 = 4 K R1 sin^2(chi/2) and w = (R1+K)^2 - D^2 =
     4 K R1 cos^2(chi/2), each from its own quadratic (so a small one is accurate), polished by one
-    Newton step; chi is +-. Four candidates."""
+    Newton step; chi is +-. Four candidates. (In this frame the quartic of the paper's appendix, in
+    t = tan(chi/2), is biquadratic, so no general quartic solver is needed; its printed
+    coefficients are wrong, this relation was re-derived and checked symbolically.) For each root
+    the middle circle is the one making the junctions collinear with the origin:
+    2 cross(c1, c3) = sign * |c3 - c1| * sqrt(4 rho^2 - |c3 - c1|^2 / 4)."""
     s2 = -s1
     k = r - s1 * sigma * rho
     K = abs(k)
@@ -256,7 +260,8 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
         (2.0 + SQRT3) * R1 * R1 + (2.0 - SQRT3) * K * K - 0.25 * p2
     )
     scale2 = (R1 + K + 2.0 * rho) ** 2
-    ok = (K > 2.0 * tol) & (R1 > tol) & (delta >= -tol * scale2 * (R1 + K + rho)) & (abs(dm) <= 4.0 * rho + tol)
+    ok = (K > 2.0 * tol) & (R1 > tol) & (delta >= -tol * scale2 * (R1 + K + rho))
+    ok = ok & (abs(dm) <= 4.0 * rho + tol)
     if ops.scalar and not ok:
         return [(INF, 0.0, 0.0, 0.0)] * 4
     sq = 4.0 * ops.sqrt(ops.pos(delta))

@@ -60,35 +60,42 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
     cands = []
     best = fam.INF
     ccc_wanted = None  # decided once, before the first CCC family (as the batch solver does)
+    on_circle = abs(math.sqrt(px * px + py * py) - r) <= tol
     for name, params, outputs in _PLANS[direction]:
-        if name != "csc" and name != "empty":
+        if name == "empty":
+            if not on_circle:
+                continue
+        elif name != "csc":
             if name == "ccc":
                 if ccc_wanted is None:
                     ccc_wanted = best > fam.ccc_floor(rho)
                 if not ccc_wanted:
                     continue
-            need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol)
-            if not need:
+            if not fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol):
                 continue
         found = fam.evaluate(ops, name, params, ctx)
         for i, codes, sigma in outputs:
             cand = found[i]
-            if cand[0] < fam.INF:
-                cands.append((cand[0], sigma, codes, cand[1:]))
-                if cand[0] < best:
-                    best = cand[0]
+            L = cand[0]
+            if L < fam.INF:
+                cands.append((L, cand, sigma, codes))
+                if L < best:
+                    best = L
     for relax in fam.VERIFY_RELAX:  # a relaxed second pass only if nothing verifies (never seen)
         left = list(cands)
+        lmin = best
         while left:
-            lmin = min(c[0] for c in left)
             thr = lmin + fam.TIE_REL * (lmin + scale)
             i = next(j for j, c in enumerate(left) if c[0] <= thr)
-            L, sigma, codes, segs = left[i]
+            L, cand, sigma, codes = left[i]
+            segs = cand[1:]
             kinds = tuple(fam.CODE_SIGN[c] for c in codes)
             x, y, th = fam.integrate(ops, px, py, th0, rho, kinds, segs)
             if fam.verify(ops, x, y, th, r, sigma, relax * vtol, relax * (htol + hslope * L)):
                 return sigma, codes, segs
             del left[i]
+            if left:
+                lmin = min(c[0] for c in left)
     raise RuntimeError("no candidate path verified (internal error); please report the inputs")
 
 

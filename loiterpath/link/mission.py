@@ -5,8 +5,9 @@ Upload (GCS side of the MAVLink mission protocol): ``MISSION_COUNT``, then every
 seq (repeats answered again, any order), until ``MISSION_ACK``. Timeouts and retries follow the spec
 (1.5 s for the reply to ``MISSION_COUNT``/``MISSION_REQUEST_LIST``, 0.25 s per mission item, 5
 retries, after which the operation is abandoned). Per item, once a few round trips are measured, a
-lost message is re-sent sooner (10 x the median round trip, at least 30 ms, at most 0.25 s); the
-time before giving up stays the spec's:
+lost message is re-sent sooner (10 x the median round trip, at least 30 ms, at most 0.25 s). Both
+directions give up after ``timeout_s * (retries + 1)`` (9 s) without progress, so a short outage
+is survived in the verifying download as in the upload:
 
 - no request after ``MISSION_COUNT``: re-send it, up to ``retries`` times;
 - no request after an item: re-send that item every ``item_timeout_s`` (up to ``retries`` times),
@@ -303,7 +304,7 @@ class _RoundTrips:
             self.samples.append(dt)
 
     def interval(self) -> float:
-        if len(self.samples) < 4:
+        if len(self.samples) < 3:
             return self.cap_s
         med = sorted(self.samples)[len(self.samples) // 2]
         return min(self.cap_s, max(ADAPTIVE_MIN_S, ADAPTIVE_FACTOR * med))
@@ -520,7 +521,7 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
     if progress is not None:
         progress(0, count, "downloading mission")
     rtts = _RoundTrips(item_timeout_s)
-    give_up_s = item_timeout_s * (retries + 1)
+    give_up_s = timeout_s * (retries + 1)  # the same stall budget as an upload's
     for seq in range(count):
         got = None
         t_first = time.monotonic()
@@ -546,7 +547,7 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
             attempt += 1
         if got is None:
             raise _silence_error(link, f"to the request for item {seq} of {count} (download)",
-                                 item_timeout_s * (retries + 1), False, False)
+                                 give_up_s, False, False)
         items.append(item_from_message(got))
         if progress is not None:
             progress(seq + 1, count, "downloading mission")

@@ -249,8 +249,8 @@ def test_batch_equals_scalar_exactly(direction):
 
 def test_batch_broadcasting_and_paper_cases():
     d = math.radians
-    starts = np.array([[-0.2, -0.5, math.pi / 2], [-5.0, 0.0, 1.5 * math.pi],
-                       [math.cos(d(269.5)) + 2 * math.cos(d(179.5)), math.sin(d(269.5)) + 2 * math.sin(d(179.5)), d(89.5)]])
+    case_d = (math.cos(d(269.5)) + 2 * math.cos(d(179.5)), math.sin(d(269.5)) + 2 * math.sin(d(179.5)), d(89.5))
+    starts = np.array([[-0.2, -0.5, math.pi / 2], [-5.0, 0.0, 1.5 * math.pi], case_d])
     b = shortest_paths_to_circle(starts, (0.0, 0.0), [1.0, 1.0, 1.0], np.array([1.0, 1.0, 2.0]), "cw")
     assert list(b.word) == ["LRL", "LSL", "R"]
     assert b.length[2] == pytest.approx(math.pi, rel=1e-12)

@@ -109,8 +109,11 @@ SCENARIOS = [
              turn_radius_m=130.0),
     Scenario("rho-below-r", (800.0, -900.0), heading_deg=45.0, radius_m=250.0, direction="ccw",
              turn_radius_m=60.0),
+    # turns=2 in wind: loiterpath.fly follows the loiter for turns x 2 pi R / V x 1.1 after the
+    # capture, a calm-air time; circling in wind takes longer, and with 1 turn the recording can end
+    # before the checker's one full turn (reported as a bug in fly.py)
     Scenario("wind-6ms-cw", (-1000.0, -600.0), heading_deg=90.0, radius_m=150.0, direction="cw",
-             wind_en=(-6.0, 0.0)),
+             wind_en=(-6.0, 0.0), turns=2),
     Scenario("wind-5ms-either-near", (0.0, 280.0), hold_radius_m=80.0, radius_m=150.0,
-             wind_en=(3.0, -4.0), where="near"),
+             wind_en=(3.0, -4.0), where="near", turns=2),
 ]

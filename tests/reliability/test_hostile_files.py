@@ -315,3 +315,28 @@ def test_track_readers_on_mutated_files(seeds, suffix):
     def run(data):
         _check_track(_read(suffix, data.draw(mutated(seeds[suffix])), read_track))
     run()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.check.track._read_bin hangs for ever on a 3-record .bin: the FMT record, a FMT giving "
+    "type 10 Length 0 with an empty Format, then one record of type 10. pymavlink's "
+    "DFReader_binary(...) (called by _read_bin with no bound) parses the zero-length record and moves "
+    "its offset by Length-3 = -3, back onto the same header, in DFReader.init_clock -> recv_msg: an "
+    "endless loop at 100 % CPU. Found by the .bin mutation fuzz. Suggested: reject FMT Length < 3 "
+    "(or a Length that does not match the Format) before handing the file to DFReader."))
+def test_bin_with_zero_length_format_does_not_hang(tmp_path):
+    import subprocess
+    import sys
+
+    data = _bin_fmt(128, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    data += b"\xa3\x95\x80" + struct.pack("<BB4s16s64s", 10, 0, b"POS", b"", b"")
+    data += b"\xa3\x95\x0a" + struct.pack("<Qiifff", 1, 2, 3, 4.0, 5.0, 6.0)
+    p = tmp_path / "zero.bin"
+    p.write_bytes(data)
+    code = ("import sys\nfrom loiterpath.check import read_track\nfrom loiterpath.errors import InputError\n"
+            "try:\n    read_track(sys.argv[1])\nexcept InputError:\n    sys.exit(0)\nsys.exit(3)\n")
+    try:
+        r = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, timeout=6)
+    except subprocess.TimeoutExpired:
+        pytest.fail("read_track did not return within 6 s (hang)")
+    assert r.returncode == 0, r.stderr.decode()[-500:]

@@ -168,6 +168,12 @@ def test_simulator_survives_hostile_udp_and_keeps_serving():
         assert sim.server.running and sim.server.error is None
         stats = dict(sim.server.stats)
         assert stats["bad_data"] > 0 and stats["received"] > 0
+        # a hostile MISSION_COUNT may have opened an upload for another GCS: as on ArduPilot, every other
+        # GCS is DENIED until it times out (8 s simulated), so wait for that (bounded)
+        deadline = time.monotonic() + 10.0
+        while sim.server.mission.receiving() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not sim.server.mission.receiving(), "a hostile upload never timed out"
         _good_client_uploads(sim, 5)
         # junk keeps coming (from other ports) while the client uploads a longer mission
         stop = threading.Event()

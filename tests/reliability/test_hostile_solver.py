@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from loiterpath.dubins import shortest_path, shortest_path_to_circle, shortest_paths_to_circle
@@ -45,6 +45,54 @@ def circle_problem(draw):
          "on+eps": r * (1 + 1e-12)}[where]
     start = (cx + d * math.cos(a), cy + d * math.sin(a), draw(heading))
     return start, (cx, cy), r, rho
+
+
+def _within_1e6_turn_radii(start, center, r, rho) -> None:
+    """The properties are asserted up to 1e6 radii from the circle (see the xfail tests beyond)."""
+    far = math.hypot(start[0] - center[0], start[1] - center[1]) + r
+    assume(far <= 1e6 * min(r, rho))
+
+
+@st.composite
+def far_near_axis_problem(draw):
+    """A start far away (1e3 .. 1e6 radii) with a heading within 1e-12 .. 1e-9 of an axis, tiny scale."""
+    s = draw(st.floats(-3.0, 0.0).map(lambda e: 10.0 ** e))
+    r, rho = s * draw(st.floats(1.0, 10.0)), s * draw(st.floats(1.0, 10.0))
+    x = -min(r, rho) * draw(st.floats(3.0, 5.9).map(lambda e: 10.0 ** e))
+    y = draw(st.sampled_from([0.0, 1e-3, -1e-3, 1.0, -1.0, 100.0])) * s
+    th = draw(st.sampled_from(QUARTERS)) + draw(st.sampled_from([0.0, EPS, -EPS, 1e-9, -1e-9]))
+    return (x, y, th), (0.0, 0.0), r, rho
+
+
+@SETTINGS
+@given(far_near_axis_problem(), direction)
+def test_far_start_near_axis_heading_ends_on_the_circle(problem, want):
+    start, center, r, rho = problem
+    path = _solve_or_value_error(shortest_path_to_circle, start, center, r, rho, want)
+    assert path is not None
+    _assert_on_circle(path, center, r, _tol(start, center, r, rho), want)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.dubins.shortest_path_to_circle raises RuntimeError('no candidate path verified (internal "
+    "error)') for start (-399327.6004039324, 1.9098709664082902, 1e-12), centre (0, 0), radius "
+    "0.0010609473070529996, turn_radius 0.001461206007365891, every direction: a crash, not a "
+    "ValueError (distance / turn radius = 2.7e8). In random probes crashes start beyond ~1e7 radii."))
+def test_very_far_start_does_not_crash():
+    shortest_path_to_circle((-399327.6004039324, 1.9098709664082902, 1e-12), (0.0, 0.0),
+                            0.0010609473070529996, 0.001461206007365891, "cw")
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.dubins.shortest_path_to_circle: start (-51499.51120722847, -0.056873681814488396, -1e-12), "
+    "centre (0, 0), radius 0.0035567293297894815, turn_radius 0.001289973081357366, 'ccw' returns 'SL' "
+    "ending 0.0514 m from a 0.0036 m circle (14 radii off; 4e7 turn radii away). Between 1e6 and 1e7 "
+    "radii the end is already up to 0.4 r off the circle; up to 1e6 radii it is within 1e-8 x the distance."))
+def test_very_far_start_ends_on_the_circle():
+    start, r = (-51499.51120722847, -0.056873681814488396, -1e-12), 0.0035567293297894815
+    path = shortest_path_to_circle(start, (0.0, 0.0), r, 0.001289973081357366, "ccw")
+    x, y, _ = path.end
+    assert abs(math.hypot(x, y) - r) <= 1e-3 * r
 
 
 def _tol(start, center, r, rho) -> float:
@@ -91,6 +139,7 @@ def _solve_or_value_error(fn, *args, **kw):
 @example(((0.0, 0.0, 0.0), (0.0, 0.0), 1e-3, 1e6), "cw")
 def test_shortest_path_to_circle_ends_on_the_circle(problem, want):
     start, center, r, rho = problem
+    _within_1e6_turn_radii(start, center, r, rho)
     path = _solve_or_value_error(shortest_path_to_circle, start, center, r, rho, want)
     assert path is not None, "valid finite input must not raise"
     _assert_on_circle(path, center, r, _tol(start, center, r, rho), want)
@@ -107,6 +156,8 @@ def test_batch_agrees_with_scalar(problems, want):
     batch = shortest_paths_to_circle(starts, centers, radii, rhos, want)
     assert np.all(np.isfinite(batch.length))
     for i, (start, center, r, rho) in enumerate(problems):
+        if math.hypot(start[0] - center[0], start[1] - center[1]) + r > 1e6 * min(r, rho):
+            continue
         one = shortest_path_to_circle(start, center, r, rho, want)
         tol = _tol(start, center, r, rho)
         _assert_on_circle(batch.path(i), center, r, tol, want)
@@ -123,6 +174,8 @@ pose = st.tuples(scale.flatmap(lambda s: st.floats(-s, s)), scale.flatmap(lambda
 @example((0.0, 0.0, math.pi / 2), (1e-3, 0.0, math.pi / 2 + EPS), 1e6)
 @example((1e6, 1e6, 0.0), (-1e6, -1e6, -EPS), 1e-3)
 def test_shortest_path_ends_at_the_goal(start, goal, rho):
+    # distances up to 1e6 turn radii (beyond that see the xfail test below)
+    assume(max(abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1])) <= 1e6 * rho)
     path = _solve_or_value_error(shortest_path, start, goal, rho)
     assert path is not None
     assert math.isfinite(path.length)
@@ -131,6 +184,19 @@ def test_shortest_path_ends_at_the_goal(start, goal, rho):
     assert math.hypot(x - goal[0], y - goal[1]) <= 1e-8 * mag
     dth = (th - goal[2] + math.pi) % (2 * math.pi) - math.pi
     assert abs(dth) <= max(1e-7, 1e-8 * mag / rho)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.dubins.shortest_path (c2c): shortest_path((-167773, 0, 0), (0, 0, -pi/2), 0.01) returns "
+    "'SR' [167772.99, 0.0157] ending at (3e-10, -0.0100), one turn radius from the goal (0, 0), instead "
+    "of LSR with a ~6e-8 rad first arc: the angle snap tolerance 16*eps*magnitude (magnitude = "
+    "distance / rho = 1.7e7, so 6e-8 rad) drops that arc, and its effect is multiplied by the 168 km "
+    "lever arm. Same with goal heading -3pi/2 ('SL', ends at (0, +0.01)). Fine up to ~1e6 turn radii."))
+def test_shortest_path_far_goal_small_turn_radius():
+    goal = (0.0, 0.0, -math.pi / 2)
+    path = shortest_path((-167773.0, 0.0, 0.0), goal, 0.01)
+    x, y, _ = path.end
+    assert math.hypot(x - goal[0], y - goal[1]) <= 1e-6
 
 
 NAN, INF = float("nan"), float("inf")

@@ -2,9 +2,9 @@
 
 For every cell the upload must end verified-equal on the vehicle (the simulator's store is read
 directly and compared) or fail with an OperationError, within a wall-clock bound; a reported success
-with a wrong or partial mission is never acceptable. The cells that must succeed every time are
-asserted to succeed where a random failure is negligible (< 1e-4); the 20 % target is tested
-deterministically by ``test_verification_survives_a_burst_of_six_losses`` (see its xfail reason) and
+with a wrong or partial mission is never acceptable. Every cell up to 20 % loss (and duplication,
+reordering, the 3 s outage) must succeed (the target); 30 % may fail, but only clearly. Bursts of
+losses are tested deterministically with the relay's drop predicate; success rates and times are
 measured by ``benchmarks/bench_faults.py``.
 
 Speedup: the simulator's mission-protocol timers (re-request 1 s, cancel 8 s, as ArduPlane) run in
@@ -21,11 +21,11 @@ import pytest
 
 from loiterpath.errors import OperationError
 from loiterpath.testing import FaultProfile
-from loiterpath.testing.faults import CELLS, run_upload
+from loiterpath.testing.faults import CELLS, MUST_SUCCEED, run_upload
 
 FAST = 4.0
-# probability that a cell's upload fails at random is negligible: assert success
-ASSERT_SUCCESS = {"loss 0%", "loss 5%", "duplicate 5%", "reorder 10%", "outage 3 s mid-upload"}
+# the target: these cells must end verified (30 % loss may fail, clearly)
+ASSERT_SUCCESS = set(MUST_SUCCEED)
 BOUND_S = {"loss 20%": 150.0, "loss 30%": 150.0}
 
 
@@ -73,31 +73,25 @@ class DropItemReplies:
         return True
 
 
-def test_verification_survives_five_lost_replies():
-    """Five consecutive losses of one item's reply are within the client's retries: verified."""
-    r = run_upload("loss 0%", seed=1, speedup=FAST, drop=DropItemReplies(40, 5))
+@pytest.mark.parametrize("n", [5, 6, 20])
+def test_verification_survives_a_burst_of_lost_replies(n):
+    """n consecutive losses of one item's reply during the verifying download: still verified.
+
+    (With the first client, 6 in a row failed the upload: at 20 % loss that is 0.36**6 per item, about
+    20 % per 100-item verification; the client now re-sends sooner and keeps the 1.5 s give-up time.)
+    """
+    r = run_upload("loss 0%", seed=1, speedup=FAST, drop=DropItemReplies(40, n))
     assert r.ok, r.describe()
-    assert r.relay.dropped == 5
+    assert r.relay.dropped == n
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.link.mission.download gives up on one item after retries+1 = 6 requests 0.25 s apart "
-    "(1.5 s), however much the rest of the link works; a 100-item upload then reports Timeout "
-    "('upload could not be verified ... item 40') although the vehicle stored it correctly. At 20 % "
-    "loss each way a request/reply round trip fails with p = 0.36, so 6 in a row happen with "
-    "p = 0.36**6 = 0.2 % per item, about 20 % per 100-item verification (target: 100 % success up "
-    "to 20 % loss). Suggested: a stall budget like the upload's (timeout_s * (retries + 1) without "
-    "progress), not a per-item retry count."))
-def test_verification_survives_a_burst_of_six_losses():
-    r = run_upload("loss 0%", seed=1, speedup=FAST, drop=DropItemReplies(40, 6))
-    assert r.outcome != "WRONG"
-    assert r.ok, r.describe()
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.link.mission.upload: a 3 s outage during the verification download fails the upload "
-    "(Timeout after 1.5 s on one item, download's per-item retry budget) although the same outage "
-    "during the item transfer is survived (9 s stall budget) and the vehicle holds the right mission."))
+    "loiterpath.link.mission.upload/download: a 3 s outage during the verifying download fails the "
+    "upload with Timeout ('upload could not be verified ... the request for item 50 of 100 (download)', "
+    "give-up time item_timeout_s * (retries + 1) = 1.5 s per item) and mission_may_be_partial=True, "
+    "although the vehicle holds exactly the mission sent and the same outage during the item transfer "
+    "is survived (stall budget timeout_s * (retries + 1) = 9 s). Suggested: give the download the "
+    "same 9 s stall budget as the upload."))
 def test_outage_during_verification_is_survived():
     r = run_upload("outage 3 s mid-upload", seed=1, speedup=1.0, outage_phase="verifying (download)")
     assert r.outage_started_at is not None
