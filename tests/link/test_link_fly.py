@@ -6,7 +6,7 @@ import math
 from types import SimpleNamespace
 
 import pytest
-from conftest import HOME, make_mission
+from link_support import HOME, make_mission
 
 from loiterpath.cli import main
 from loiterpath.fly import measure_state, on_circle, predict_pose

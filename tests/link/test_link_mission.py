@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 
 import pytest
-from conftest import HOME, make_mission
+from link_support import HOME, make_mission
 
 from loiterpath.errors import InputError
 from loiterpath.link import (LinkLost, MissionMismatch, NoHeartbeat, Rejected, SigningRejected, Timeout,

@@ -13,7 +13,13 @@ import sys
 
 import atheris
 
-with atheris.instrument_imports():
+# dependencies first, uninstrumented (instrumenting pymavlink's generated dialect alone takes minutes)
+import numpy  # noqa: E402,F401
+import pyproj  # noqa: E402,F401
+from pymavlink import DFReader, mavutil, mavwp  # noqa: E402,F401
+from pymavlink.dialects.v20 import ardupilotmega  # noqa: E402,F401
+
+with atheris.instrument_imports(include=["loiterpath"]):
     from loiterpath.check import read_track
     from loiterpath.dubins import shortest_path_to_circle
     from loiterpath.files import read_mission

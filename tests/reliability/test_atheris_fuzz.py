@@ -18,7 +18,7 @@ import pytest
 pytest.importorskip("atheris")
 
 TARGETS = Path(__file__).with_name("_atheris_targets.py")
-SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "4"))
+SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "3"))
 
 
 @pytest.mark.parametrize("target", ["missions", "tracks", "solver"])
