@@ -32,13 +32,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "e2e"))
 from _e2e_support import ALT_M, HOME, SCENARIOS, SENSOR, SENSOR_FRAME  # noqa: E402
 
 from loiterpath.check import Track, check_track  # noqa: E402
-from loiterpath.geo import LocalFrame  # noqa: E402
 from loiterpath.mission import make_plan  # noqa: E402
 from loiterpath.mission.items import MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_WAYPOINT, Mission, MissionItem  # noqa: E402
 from loiterpath.sim.vehicle import SimVehicle  # noqa: E402
 
 AUTO = 10
-HOME_FRAME = LocalFrame(HOME[0], HOME[1])
 
 
 def _start(sc):

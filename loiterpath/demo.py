@@ -291,8 +291,9 @@ def run_demo(out_dir: str | Path = "loiterpath-demo", *, arduplane: Optional[str
     t_start = time.monotonic()
     if direction not in ("cw", "ccw", "either"):
         raise InputError(f"direction must be cw, ccw or either, got {direction!r}")
-    if isinstance(turns, bool) or int(turns) != turns or not 0 <= turns <= 255:
-        raise InputError(f"turns must be a whole number 0..255 (ArduPilot stores whole turns), got {turns!r}")
+    if isinstance(turns, bool) or int(turns) != turns or not 1 <= turns <= 255:
+        # at least one: the check wants a full turn after the capture (ArduPilot stores whole turns)
+        raise InputError(f"turns must be a whole number 1..255, got {turns!r}")
     if speedup is None:
         speedup = DEFAULT_SPEEDUP_ARDUPLANE if arduplane is not None else DEFAULT_SPEEDUP_EMBEDDED
     if not (isinstance(speedup, (int, float)) and math.isfinite(speedup) and speedup > 0):

@@ -42,8 +42,8 @@ def run(args) -> int:
 
     if args.speedup is not None and not (math.isfinite(args.speedup) and args.speedup > 0):
         raise InputError(f"--speedup must be > 0, got {args.speedup:g}")
-    if not 0 <= args.turns <= 255:
-        raise InputError(f"--turns must be 0..255, got {args.turns}")
+    if not 1 <= args.turns <= 255:
+        raise InputError(f"--turns must be 1..255, got {args.turns}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")

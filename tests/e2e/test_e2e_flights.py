@@ -9,7 +9,6 @@ altitude, data gaps within the plan-scaled bounds of loiterpath.check.verdict).
 
 from __future__ import annotations
 
-import dataclasses
 
 import pytest
 from _e2e_support import SCENARIOS, SENSOR, Scenario, fly_scenario, start_distance_m, start_scenario_simulator

@@ -1,7 +1,7 @@
 """atheris (libFuzzer) targets, run in a child process by test_atheris_fuzz.py (optional extra ``fuzz``).
 
 Usage: python _atheris_targets.py TARGET WORKDIR [libFuzzer flags...]; TARGET is ``missions``,
-``tracks`` or ``solver``. An uncaught exception (anything but ValueError / InputError) or a time-out is a
+``tracks``, ``solver`` or ``all`` (the first byte picks one of the three: one process, one start-up). An uncaught exception (anything but ValueError / InputError) or a time-out is a
 finding: libFuzzer writes the input to WORKDIR and exits non-zero.
 """
 
@@ -88,7 +88,12 @@ def solver(data: bytes) -> None:
         raise AssertionError(f"off the circle: {start} {centre} {r} {rho} {direction} -> {path}")
 
 
+def all_targets(data: bytes) -> None:
+    if data:
+        (missions, tracks, solver)[data[0] % 3](data[1:])
+
+
 if __name__ == "__main__":
-    fn = {"missions": missions, "tracks": tracks, "solver": solver}[TARGET]
+    fn = {"missions": missions, "tracks": tracks, "solver": solver, "all": all_targets}[TARGET]
     atheris.Setup([sys.argv[0], *sys.argv[3:]], fn)
     atheris.Fuzz()

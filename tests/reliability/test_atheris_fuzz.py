@@ -1,7 +1,8 @@
 """Coverage-guided fuzzing with atheris (libFuzzer), bounded in time; skipped without atheris.
 
-atheris is the optional extra ``fuzz`` (``pip install loiterpath[fuzz]``). Each target runs in a child
-process for a few seconds (``-max_total_time``) with a per-input time-out; see
+atheris is the optional extra ``fuzz`` (``pip install loiterpath[fuzz]``). The mission readers, the
+track readers (.tlog, .csv) and the solver are fuzzed together in one child process for a few seconds
+(``-max_total_time``, ``LOITERPATH_FUZZ_SECONDS``, default 4) with a per-input time-out of 3 s; see
 ``_atheris_targets.py``. A finding fails the test with libFuzzer's report (the input is left in the
 test's temporary folder).
 """
@@ -18,11 +19,11 @@ import pytest
 pytest.importorskip("atheris")
 
 TARGETS = Path(__file__).with_name("_atheris_targets.py")
-SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "3"))
+SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "4"))
 
 
-@pytest.mark.parametrize("target", ["missions", "tracks", "solver"])
-def test_atheris_target(target, tmp_path):
+def test_atheris_all_targets(tmp_path):
+    target = "all"
     work = tmp_path / "work"
     work.mkdir()
     cmd = [sys.executable, str(TARGETS), target, str(work), f"-max_total_time={SECONDS}", "-timeout=3",

@@ -85,14 +85,9 @@ def test_verification_survives_a_burst_of_lost_replies(n):
     assert r.relay.dropped == n
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.link.mission.upload/download: a 3 s outage during the verifying download fails the "
-    "upload with Timeout ('upload could not be verified ... the request for item 50 of 100 (download)', "
-    "give-up time item_timeout_s * (retries + 1) = 1.5 s per item) and mission_may_be_partial=True, "
-    "although the vehicle holds exactly the mission sent and the same outage during the item transfer "
-    "is survived (stall budget timeout_s * (retries + 1) = 9 s). Suggested: give the download the "
-    "same 9 s stall budget as the upload."))
 def test_outage_during_verification_is_survived():
+    """A 3 s outage in the middle of the verifying download (the client's download now has the same 9 s
+    stall budget as the upload; it used to give up after 1.5 s on one item)."""
     r = run_upload("outage 3 s mid-upload", seed=1, speedup=1.0, outage_phase="verifying (download)")
     assert r.outage_started_at is not None
     assert r.outcome != "WRONG"
