@@ -235,14 +235,16 @@ def mission_round_trip(link, *, timeout_s: float = 1.0) -> Optional[float]:
 
     The probe ends with MISSION_ACK(ACCEPTED) so a PX4 vehicle leaves its download state at once.
     """
-    from .link.mission import MISSION_TYPE_MISSION, _is_mission_msg
+    from .link.mission import _is_mission_msg
+    from .mission.items import MAV_MISSION_ACCEPTED, MAV_MISSION_TYPE_MISSION
 
     t0 = time.monotonic()
     link.send(link.mav.mission_request_list_encode(link.target_system, link.target_component,
-                                                   MISSION_TYPE_MISSION))
+                                                   MAV_MISSION_TYPE_MISSION))
     msg = link.recv_match("MISSION_COUNT", timeout_s, condition=lambda m: _is_mission_msg(link, m))
     dt = time.monotonic() - t0
-    link.send(link.mav.mission_ack_encode(link.target_system, link.target_component, 0, MISSION_TYPE_MISSION))
+    link.send(link.mav.mission_ack_encode(link.target_system, link.target_component, MAV_MISSION_ACCEPTED,
+                                          MAV_MISSION_TYPE_MISSION))
     return dt if msg is not None else None
 
 

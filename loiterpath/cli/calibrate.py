@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import InputError
+from ._args import lat_lon
 
 EPILOG = """\
 examples:
@@ -45,17 +46,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _centre(text: str) -> tuple[float, float]:
-    from ..geo import check_lat_lon
-
-    try:
-        lat, lon = (float(v) for v in text.split(","))
-    except ValueError:
-        raise InputError(f"--centre must be LAT,LON in degrees, got {text!r}") from None
-    check_lat_lon(lat, lon, "--centre")
-    return lat, lon
-
-
 def _record(args):
     from ..check.live import record_live
     from ..link import connect
@@ -89,7 +79,7 @@ def run(args) -> int:
         if any(c <= 1.0 for c in args.commanded):
             raise InputError("--commanded radii must be > 1 m")
         if args.centre:
-            lat, lon = _centre(args.centre)
+            lat, lon = lat_lon(args.centre, "--centre")
             src = "--centre"
         elif plan is not None:
             lat, lon, src = plan.origin_lat, plan.origin_lon, "the plan's sensor"
@@ -101,10 +91,10 @@ def run(args) -> int:
     elif log_targets:
         targets = log_targets
         if args.centre:
-            lat, lon = _centre(args.centre)
+            lat, lon = lat_lon(args.centre, "--centre")
             targets = [LoiterTarget(lat, lon, tuple(sorted({c for t in log_targets for c in t.commanded_m})), "--centre")]
     elif plan is not None:
-        lat, lon = _centre(args.centre) if args.centre else (plan.origin_lat, plan.origin_lon)
+        lat, lon = lat_lon(args.centre, "--centre") if args.centre else (plan.origin_lat, plan.origin_lon)
         targets = [LoiterTarget(lat, lon, (plan.commanded_radius_m,), "the plan")]
     else:
         raise InputError("no commanded radius: the log has no loiter items; give --plan or --commanded")

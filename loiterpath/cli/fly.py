@@ -7,18 +7,8 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..progress import TerminalProgress
+from ._args import comma_floats, lat_lon
 from ._link_args import add_link_arguments, failure, open_link
-
-
-def _latlon(text: str) -> tuple[float, float]:
-    try:
-        lat_s, lon_s = text.split(",")
-        lat, lon = float(lat_s), float(lon_s)
-    except ValueError:
-        raise InputError(f"--sensor must be LAT,LON in degrees, got {text!r}") from None
-    if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180):
-        raise InputError(f"--sensor: latitude must be within -90..90 and longitude -180..180, got {text!r}")
-    return lat, lon
 
 
 def register(subparsers) -> None:
@@ -58,7 +48,7 @@ def run(args) -> int:
     from ..fly import fly_to_sensor
     from ..link import LinkError
 
-    lat, lon = _latlon(args.sensor)
+    lat, lon = lat_lon(args.sensor, "--sensor")
     for name in ("radius", "alt", "turns"):
         v = getattr(args, name)
         if not math.isfinite(v):
@@ -68,7 +58,7 @@ def run(args) -> int:
     if args.turns < 0:
         raise InputError(f"--turns must be >= 0, got {args.turns:g}")
     try:
-        wind = tuple(float(v) for v in args.wind.split(","))
+        wind = comma_floats(args.wind)
         assert len(wind) == 2 and all(math.isfinite(v) for v in wind)
     except (ValueError, AssertionError):
         raise InputError(f"--wind must be E,N in m/s, got {args.wind!r}") from None

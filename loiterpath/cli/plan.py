@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError, OperationError
+from ._args import comma_floats
 
 EXAMPLE = """\
 example:
@@ -22,9 +23,8 @@ example:
 
 
 def _floats(text: str, n: tuple[int, ...], what: str) -> tuple[float, ...]:
-    parts = [p.strip() for p in str(text).split(",")]
     try:
-        vals = tuple(float(p) for p in parts)
+        vals = comma_floats(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
     if len(vals) not in n:

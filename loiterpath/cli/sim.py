@@ -9,6 +9,7 @@ import time
 from typing import Optional, TextIO
 
 from ..errors import InputError
+from ._args import finite_floats
 
 EXAMPLE = """example:
   loiterpath sim --listen udpin:127.0.0.1:14550 --home 47.397742,8.545594,488 --speedup 20
@@ -41,16 +42,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError as exc:
-        raise InputError(f"--{what}: expected {n} comma-separated numbers, got {text!r}") from exc
-    if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"--{what}: expected {n} comma-separated finite numbers, got {text!r}")
-    return vals
-
-
 def signing_key(text: Optional[str]) -> Optional[bytes]:
     """64 hex digits -> those 32 bytes; any other text -> SHA-256 of it (MAVProxy's passphrase rule,
     the same as ``loiterpath.link``'s)."""
@@ -59,14 +50,6 @@ def signing_key(text: Optional[str]) -> Optional[bytes]:
     from ..link.connection import signing_key_bytes
 
     return signing_key_bytes(text)
-
-
-def wind_vector(from_deg: float, speed_ms: float) -> tuple[float, float]:
-    """Wind blowing FROM ``from_deg`` (compass) at ``speed_ms`` -> velocity (east, north) m/s."""
-    if not (math.isfinite(from_deg) and math.isfinite(speed_ms)) or speed_ms < 0:
-        raise InputError("--wind-speed must be a finite number >= 0 and --wind-from finite")
-    a = math.radians(from_deg)
-    return (-speed_ms * math.sin(a), -speed_ms * math.cos(a))
 
 
 def _params(items: list[str]) -> dict[str, float]:
@@ -94,15 +77,16 @@ def _status(handle, stream: TextIO) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..mission.turn_radius import wind_from
     from ..sim import start_simulator
 
-    home = _floats(args.home, 3, "home")
-    airborne = _floats(args.airborne, 4, "airborne") if args.airborne else None
+    home = finite_floats(args.home, 3, "--home")
+    airborne = finite_floats(args.airborne, 4, "--airborne") if args.airborne else None
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         raise InputError(f"--speedup must be a positive number, got {args.speedup}")
     listen = args.listen or ["udpin:127.0.0.1:14550"]
     handle = start_simulator(listen=listen, home=home, speedup=args.speedup, seed=args.seed,
-                             params=_params(args.param) or None, wind_ms=wind_vector(args.wind_from, args.wind_speed),
+                             params=_params(args.param) or None, wind_ms=wind_from(args.wind_from, args.wind_speed),
                              gust_ms=args.gust, gps_noise_m=args.gps_noise, airborne=airborne,
                              require_signing_key=signing_key(args.signing_key))
     tty = (not args.quiet) and sys.stdout.isatty()

@@ -34,29 +34,23 @@ from typing import Any, Optional
 from ..atomic import write_text_atomic
 from ..errors import InputError
 from ..mission.items import (
+    MAV_AUTOPILOT_ARDUPILOTMEGA,
+    MAV_AUTOPILOT_PX4,
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
-    MAV_FRAME_GLOBAL_INT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    MAV_TYPE_FIXED_WING,
+    NON_INT_FRAME,
     Mission,
     MissionItem,
 )
 
-FIRMWARE_ARDUPILOT = 3  # MAV_AUTOPILOT_ARDUPILOTMEGA
-FIRMWARE_PX4 = 12  # MAV_AUTOPILOT_PX4
-VEHICLE_FIXED_WING = 1  # MAV_TYPE_FIXED_WING
 ALT_MODE_RELATIVE = 1  # QGC AltitudeMode values
 ALT_MODE_AMSL = 2
 ALT_MODE_TERRAIN_FRAME = 4
-MAV_FRAME_GLOBAL_TERRAIN_ALT = 10
-MAV_FRAME_GLOBAL_TERRAIN_ALT_INT = 11
 
-_TO_QGC_FRAME = {
-    MAV_FRAME_GLOBAL_INT: MAV_FRAME_GLOBAL,
-    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: MAV_FRAME_GLOBAL_TERRAIN_ALT,
-}
+_TO_QGC_FRAME = NON_INT_FRAME
 _FROM_QGC_FRAME = {v: k for k, v in _TO_QGC_FRAME.items()}
 _ALT_MODE = {
     MAV_FRAME_GLOBAL: ALT_MODE_AMSL,
@@ -110,12 +104,12 @@ def to_dict(mission: Mission, home: Optional[tuple[float, float, float]] = None,
         "groundStation": "loiterpath",
         "mission": {
             "cruiseSpeed": _num(cruise_speed_ms),
-            "firmwareType": FIRMWARE_ARDUPILOT if mission.autopilot == "ardupilot" else FIRMWARE_PX4,
+            "firmwareType": MAV_AUTOPILOT_ARDUPILOTMEGA if mission.autopilot == "ardupilot" else MAV_AUTOPILOT_PX4,
             "globalPlanAltitudeMode": ALT_MODE_RELATIVE,
             "hoverSpeed": _num(hover_speed_ms),
             "items": [_simple_item(it, i + 1) for i, it in enumerate(mission.nav_items)],
             "plannedHomePosition": [_num(v) for v in planned_home],
-            "vehicleType": VEHICLE_FIXED_WING,
+            "vehicleType": MAV_TYPE_FIXED_WING,
             "version": 2,
         },
         "rallyPoints": {"points": [], "version": 2},
@@ -159,7 +153,7 @@ def from_dict(doc: Any, source: str = "plan", autopilot: Optional[str] = None) -
     if m.get("version") != 2:
         raise InputError(f"{source}: unsupported mission version {m.get('version')!r} (reads 2)")
     if autopilot is None:
-        autopilot = "px4" if m.get("firmwareType") == FIRMWARE_PX4 else "ardupilot"
+        autopilot = "px4" if m.get("firmwareType") == MAV_AUTOPILOT_PX4 else "ardupilot"
     if autopilot not in ("ardupilot", "px4"):
         raise InputError(f"autopilot must be 'ardupilot' or 'px4', got {autopilot!r}")
     raw_items = m.get("items", [])

@@ -37,7 +37,30 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ..errors import InputError
-from ..mission.items import Mission, MissionItem
+from ..mission.items import (
+    MAV_CMD_CONDITION_DELAY,
+    MAV_CMD_CONDITION_DISTANCE,
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_DO_JUMP,
+    MAV_CMD_DO_SET_MISSION_CURRENT,
+    MAV_CMD_MISSION_START,
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TO_ALT,
+    MAV_CMD_NAV_LOITER_TURNS,
+    MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_MISSION_ACCEPTED,
+    MAV_MISSION_DENIED,
+    MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_OPERATION_CANCELLED,  # noqa: F401  (part of this module's names)
+    MAV_MISSION_TYPE_MISSION,
+    NON_INT_FRAME,
+    Mission,
+    MissionItem,
+)
 from ..progress import ProgressCallback
 from .command import MAV_RESULT_ACCEPTED, command_long, no_answer_hint
 from .connection import MAVLINK, Link
@@ -45,14 +68,8 @@ from .errors import (CommandRejected, LinkLost, MissionMismatch, Rejected, Timeo
 
 log = logging.getLogger(__name__)
 
-MISSION_TYPE_MISSION = 0
-MAV_MISSION_ACCEPTED = 0
-MAV_MISSION_INVALID_SEQUENCE = 13
-MAV_MISSION_OPERATION_CANCELLED = 15
-MAV_CMD_DO_SET_MISSION_CURRENT = 224
-MAV_CMD_MISSION_START = 300
 # ArduPilot returns the non-INT frame numbers on download.
-DOWNLOAD_FRAME = {5: 0, 6: 3, 11: 10}
+DOWNLOAD_FRAME = NON_INT_FRAME
 # Commands whose position ArduPilot stores (the others come back with zero position).
 _AP_LOCATION_CMDS = frozenset({16, 17, 18, 19, 21, 22, 30, 31, 82, 84, 85, 94, 179, 195, 201})
 _MISSION_MEANING = {
@@ -83,7 +100,7 @@ def item_to_message(link: Link, item: MissionItem, seq: int):
         link.target_system, link.target_component, seq, int(item.frame), int(item.command),
         1 if item.current else 0, 1 if item.autocontinue else 0,
         float(item.param1), float(item.param2), float(item.param3), float(item.param4),
-        item.lat_e7, item.lon_e7, float(item.alt_m), MISSION_TYPE_MISSION)
+        item.lat_e7, item.lon_e7, float(item.alt_m), MAV_MISSION_TYPE_MISSION)
 
 
 def item_from_message(msg) -> MissionItem:
@@ -153,41 +170,41 @@ def _ap_param_diffs(s: MissionItem, g: MissionItem) -> list[str]:
         if not ok:
             out.append(f"{name} sent {expected!r} stored {got!r}")
 
-    if c == 16:  # NAV_WAYPOINT: acceptance radius / pass-by in whole metres <= 255
+    if c == MAV_CMD_NAV_WAYPOINT:  # acceptance radius / pass-by in whole metres <= 255
         want("param2", g.param2 == _trunc(s.param2, 0, 255), s.param2, g.param2)
         want("param3", g.param3 == _trunc(s.param3, 0, 255), s.param3, g.param3)
-    elif c == 17:  # LOITER_UNLIM: signed radius, whole metres
+    elif c == MAV_CMD_NAV_LOITER_UNLIM:  # signed radius, whole metres
         want("param3", abs(g.param3) == _trunc(abs(s.param3), 0, 65535)
              and (g.param3 == 0 or _same_sign(s.param3, g.param3)), s.param3, g.param3)
-    elif c == 18:  # LOITER_TURNS: turns uint8, quantised signed radius, tangent-exit flag
+    elif c == MAV_CMD_NAV_LOITER_TURNS:  # turns uint8, quantised signed radius, tangent-exit flag
         turns_ok = g.param1 == _trunc(s.param1, 0, 255) or (  # master keeps 0 < turns < 1 in 1/256 steps
             0.0 < s.param1 < 1.0 and 0.0 <= s.param1 - g.param1 < 1.0 / 256.0 + 1e-6)
         want("param1 (turns)", turns_ok, s.param1, g.param1)
         rad_ok = abs(g.param3) in _ap_radius_options(s.param3) and (g.param3 == 0 or _same_sign(s.param3, g.param3))
         want("param3 (radius)", rad_ok, s.param3, g.param3)
         want("param4 (exit)", (g.param4 > 0) == (s.param4 > 0), s.param4, g.param4)
-    elif c == 19:  # LOITER_TIME: seconds uint16, direction (radius may be dropped), exit flag
+    elif c == MAV_CMD_NAV_LOITER_TIME:  # seconds uint16, direction (radius may be dropped), exit flag
         want("param1 (time)", g.param1 == _trunc(s.param1, 0, 65535) or _same_float(g.param1, s.param1),
              s.param1, g.param1)
         want("param3 (direction)", _same_sign(s.param3, g.param3), s.param3, g.param3)
         want("param4 (exit)", (g.param4 > 0) == (s.param4 > 0), s.param4, g.param4)
-    elif c == 20:
+    elif c == MAV_CMD_NAV_RETURN_TO_LAUNCH:
         pass
-    elif c == 21:  # LAND: abort altitude, yaw direction sign
+    elif c == MAV_CMD_NAV_LAND:  # abort altitude, yaw direction sign
         want("param1", g.param1 == _trunc(s.param1, 0, 65535), s.param1, g.param1)
         want("param4", _same_sign(s.param4, g.param4), s.param4, g.param4)
-    elif c == 22:  # TAKEOFF: minimum pitch
+    elif c == MAV_CMD_NAV_TAKEOFF:  # minimum pitch
         want("param1", g.param1 == _trunc(s.param1, 0, 65535), s.param1, g.param1)
-    elif c == 31:  # LOITER_TO_ALT: signed radius in param2, exit flag
+    elif c == MAV_CMD_NAV_LOITER_TO_ALT:  # signed radius in param2, exit flag
         want("param2 (radius)", abs(g.param2) == _trunc(abs(s.param2), 0, 65535)
              and (g.param2 == 0 or _same_sign(s.param2, g.param2)), s.param2, g.param2)
         want("param4 (exit)", (g.param4 > 0) == (s.param4 > 0), s.param4, g.param4)
-    elif c in (112, 114):  # CONDITION_DELAY / CONDITION_DISTANCE
+    elif c in (MAV_CMD_CONDITION_DELAY, MAV_CMD_CONDITION_DISTANCE):
         want("param1", _same_float(s.param1, g.param1), s.param1, g.param1)
-    elif c == 177:  # DO_JUMP
+    elif c == MAV_CMD_DO_JUMP:
         want("param1", g.param1 == _trunc(s.param1, 0, 65535), s.param1, g.param1)
         want("param2", g.param2 == _trunc(s.param2, -32768, 32767), s.param2, g.param2)
-    elif c == 178:  # DO_CHANGE_SPEED
+    elif c == MAV_CMD_DO_CHANGE_SPEED:
         want("param1", g.param1 == _trunc(s.param1, 0, 255), s.param1, g.param1)
         want("param2", _same_float(s.param2, g.param2), s.param2, g.param2)
         want("param3", abs(g.param3 - _trunc(s.param3, -128, 127)) <= 1, s.param3, g.param3)
@@ -200,9 +217,9 @@ def _ap_param_diffs(s: MissionItem, g: MissionItem) -> list[str]:
 def _px4_param_diffs(s: MissionItem, g: MissionItem) -> list[str]:
     out = []
     for i, (a, b) in enumerate(zip(s.params, g.params), start=1):
-        if s.command in (18, 19) and i == 4:
+        if s.command in (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME) and i == 4:
             ok = (a > 0) == (b > 0)
-        elif s.command == 16 and i == 4 and math.isfinite(a) and math.isfinite(b):
+        elif s.command == MAV_CMD_NAV_WAYPOINT and i == 4 and math.isfinite(a) and math.isfinite(b):
             ok = abs(((a - b) + 180.0) % 360.0 - 180.0) <= 1e-3  # yaw kept in radians on board
         else:
             ok = _same_float(a, b)
@@ -271,7 +288,7 @@ class UploadResult:
 
 
 def _is_mission_msg(link: Link, msg) -> bool:
-    return getattr(msg, "mission_type", 0) == MISSION_TYPE_MISSION and link.addressed_to_me(msg)
+    return getattr(msg, "mission_type", 0) == MAV_MISSION_TYPE_MISSION and link.addressed_to_me(msg)
 
 
 def _partial(link: Link, count_may_have_arrived: bool) -> bool:
@@ -355,7 +372,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
 
     def send_count() -> None:
         link.send(link.mav.mission_count_encode(link.target_system, link.target_component, count,
-                                                MISSION_TYPE_MISSION))
+                                                MAV_MISSION_TYPE_MISSION))
 
     send_count()
     last_progress = time.monotonic()
@@ -438,7 +455,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
             where = (f"at item {last_sent}" if got_request else "in reply to MISSION_COUNT")
             partial = _partial(link, got_request or count_tries > 0)
             raise Rejected(f"upload rejected by the vehicle {where}: {describe_result(code)}"
-                           + (" (vehicle is armed)" if code == 14 and link.armed else ""),
+                           + (" (vehicle is armed)" if code == MAV_MISSION_DENIED and link.armed else ""),
                            code=code, code_name=mission_result_name(code),
                            seq=last_sent if got_request else None,
                            mission_may_be_partial=partial, mission_note=partial)
@@ -501,7 +518,7 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
     count: Optional[int] = None
     for attempt in range(retries + 1):
         link.send(link.mav.mission_request_list_encode(link.target_system, link.target_component,
-                                                       MISSION_TYPE_MISSION))
+                                                       MAV_MISSION_TYPE_MISSION))
         deadline = time.monotonic() + timeout_s
         while count is None:
             msg = link.recv_match(("MISSION_COUNT", "MISSION_ACK"), max(deadline - time.monotonic(), 0.0),
@@ -529,7 +546,7 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
         while got is None and (attempt <= retries or time.monotonic() - t_first < give_up_s):
             t_req = time.monotonic()
             link.send(link.mav.mission_request_int_encode(link.target_system, link.target_component,
-                                                          seq, MISSION_TYPE_MISSION))
+                                                          seq, MAV_MISSION_TYPE_MISSION))
             deadline = t_req + rtts.interval()
             while got is None:
                 msg = link.recv_match(("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
@@ -552,7 +569,7 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
         if progress is not None:
             progress(seq + 1, count, "downloading mission")
     link.send(link.mav.mission_ack_encode(link.target_system, link.target_component,
-                                          MAV_MISSION_ACCEPTED, MISSION_TYPE_MISSION))
+                                          MAV_MISSION_ACCEPTED, MAV_MISSION_TYPE_MISSION))
     return _mission_for(link, items)
 
 
@@ -561,7 +578,7 @@ def clear(link: Link, *, timeout_s: float = 1.5, retries: int = 5) -> None:
     """MISSION_CLEAR_ALL, waiting for MISSION_ACK(ACCEPTED). Raises Rejected / Timeout."""
     for attempt in range(retries + 1):
         link.send(link.mav.mission_clear_all_encode(link.target_system, link.target_component,
-                                                    MISSION_TYPE_MISSION))
+                                                    MAV_MISSION_TYPE_MISSION))
         deadline = time.monotonic() + timeout_s
         while True:
             msg = link.recv_match("MISSION_ACK", max(deadline - time.monotonic(), 0.0),

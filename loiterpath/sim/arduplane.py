@@ -40,6 +40,7 @@ from typing import Optional, Sequence, Union
 
 from ..errors import InputError, OperationError
 from ..geo import check_lat_lon
+from ..mission.items import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID, MAV_TYPE_FIXED_WING
 
 PathLike = Union[str, os.PathLike]
 
@@ -53,8 +54,6 @@ DEFAULT_HOME = (-35.363262, 149.165237, 584.0, 353.0)
 TREE_MODEL_PARAMS = Path("Tools") / "autotest" / "models" / "plane.parm"
 LOG_NAME = "arduplane.log"
 
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-MAV_TYPE_FIXED_WING = 1
 #: HEARTBEAT types ArduPlane reports: fixed wing, and the VTOL types of a quadplane.
 PLANE_TYPES = frozenset({MAV_TYPE_FIXED_WING, 19, 20, 21, 22, 23, 24, 25})
 
@@ -343,7 +342,7 @@ class ArduPlaneSITL:
                     continue
                 if msg is None:
                     continue
-                if msg.autopilot == 8:  # MAV_AUTOPILOT_INVALID: a GCS or companion, not the vehicle
+                if msg.autopilot == MAV_AUTOPILOT_INVALID:  # a GCS or companion, not the vehicle
                     continue
                 if msg.autopilot != MAV_AUTOPILOT_ARDUPILOTMEGA or msg.type not in PLANE_TYPES:
                     raise OperationError(f"{self.binary} is not ArduPlane: HEARTBEAT autopilot {msg.autopilot}, "

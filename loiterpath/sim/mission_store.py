@@ -33,50 +33,45 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
 
-from ..mission.items import (
+from ..mission.items import (  # noqa: F401  (the MAV_MISSION_* results are also used as this module's names)
+    MAV_CMD_CONDITION_DELAY,
+    MAV_CMD_CONDITION_DISTANCE,
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_DO_JUMP,
+    MAV_CMD_DO_LAND_START,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TO_ALT,
     MAV_CMD_NAV_LOITER_TURNS,
     MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RALLY_POINT,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    MAV_MISSION_ACCEPTED,
+    MAV_MISSION_DENIED,
+    MAV_MISSION_ERROR,
+    MAV_MISSION_INVALID,
+    MAV_MISSION_INVALID_PARAM1,
+    MAV_MISSION_INVALID_PARAM5_X,
+    MAV_MISSION_INVALID_PARAM6_Y,
+    MAV_MISSION_INVALID_PARAM7,
+    MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_NO_SPACE,
+    MAV_MISSION_OPERATION_CANCELLED,
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
+    MAV_MISSION_UNSUPPORTED,
+    MAV_MISSION_UNSUPPORTED_FRAME,
+    MAV_SEVERITY_INFO,
+    MAV_SEVERITY_WARNING,
     MissionItem,
 )
 
 log = logging.getLogger(__name__)
 
-# MAV_MISSION_RESULT
-MAV_MISSION_ACCEPTED = 0
-MAV_MISSION_ERROR = 1
-MAV_MISSION_UNSUPPORTED_FRAME = 2
-MAV_MISSION_UNSUPPORTED = 3
-MAV_MISSION_NO_SPACE = 4
-MAV_MISSION_INVALID = 5
-MAV_MISSION_INVALID_PARAM1 = 6
-MAV_MISSION_INVALID_PARAM5_X = 10
-MAV_MISSION_INVALID_PARAM6_Y = 11
-MAV_MISSION_INVALID_PARAM7 = 12
-MAV_MISSION_INVALID_SEQUENCE = 13
-MAV_MISSION_DENIED = 14
-MAV_MISSION_OPERATION_CANCELLED = 15
-
-MAV_MISSION_TYPE_MISSION = 0
-MAV_MISSION_TYPE_FENCE = 1
-MAV_MISSION_TYPE_RALLY = 2
-
-# MAV_SEVERITY
-SEVERITY_WARNING = 4
-SEVERITY_INFO = 6
-
-MAV_CMD_NAV_LOITER_TO_ALT = 31
-MAV_CMD_CONDITION_DELAY = 112
-MAV_CMD_CONDITION_DISTANCE = 114
-MAV_CMD_DO_JUMP = 177
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_CMD_DO_LAND_START = 189
 FENCE_COMMANDS = frozenset({5000, 5001, 5002, 5003, 5004})
-MAV_CMD_NAV_RALLY_POINT = 5100
 
 #: Commands stored with a location (frame, lat, lon, alt are checked and kept).
 LOCATION_COMMANDS = frozenset({
@@ -403,7 +398,7 @@ class MissionStore:
             st.upload = None            # the same GCS (system/component, any link) restarts its upload
         if count > st.capacity:
             return [self._ack(link, sysid, compid, MAV_MISSION_NO_SPACE, mtype),
-                    self._text(link, SEVERITY_WARNING, f"Only {st.capacity} items are supported")]
+                    self._text(link, MAV_SEVERITY_WARNING, f"Only {st.capacity} items are supported")]
         if not st.atomic and len(st.items) > count:
             del st.items[count:]        # non-atomic: truncated now, whatever happens next
             if st.has_home:
@@ -420,7 +415,7 @@ class MissionStore:
         start, end = int(msg.start_index), int(msg.end_index)
         n = len(st.items)
         if st.atomic or st.upload is not None or start > n or end > n or end < start or start < 0:
-            return [self._text(link, SEVERITY_WARNING, "Flight plan update rejected"),
+            return [self._text(link, MAV_SEVERITY_WARNING, "Flight plan update rejected"),
                     self._ack(link, sysid, compid, MAV_MISSION_ERROR, st.mission_type)]
         st.upload = _Upload(link=link, sysid=sysid, compid=compid, request_i=start, request_last=end,
                             last_receive_s=now_s, last_request_s=now_s)
@@ -494,7 +489,7 @@ class MissionStore:
             return [self._ack(link, sysid, compid, MAV_MISSION_ERROR, mtype)]
         if name == "MISSION_ITEM" and not up.float_warning_sent:
             up.float_warning_sent = True
-            out.append(self._text(link, SEVERITY_WARNING, "got MISSION_ITEM; GCS should send MISSION_ITEM_INT"))
+            out.append(self._text(link, MAV_SEVERITY_WARNING, "got MISSION_ITEM; GCS should send MISSION_ITEM_INT"))
         if item.seq != up.request_i:
             out.append(self._ack(link, sysid, compid, MAV_MISSION_INVALID_SEQUENCE, mtype))
             return out
@@ -525,7 +520,7 @@ class MissionStore:
             if st.atomic:
                 st.items = list(up.staged)
             if st.has_home:
-                out.append(self._text(link, SEVERITY_INFO, "Flight plan received"))
+                out.append(self._text(link, MAV_SEVERITY_INFO, "Flight plan received"))
             out.append(self._ack(link, sysid, compid, MAV_MISSION_ACCEPTED, mtype))
             return out
         up.last_request_s = now_s
@@ -541,7 +536,7 @@ class MissionStore:
                 continue
             if now_s - up.last_receive_s > UPLOAD_TIMEOUT_S:
                 st.upload = None
-                out.append(self._text(up.link, SEVERITY_WARNING, "Mission upload timeout"))
+                out.append(self._text(up.link, MAV_SEVERITY_WARNING, "Mission upload timeout"))
                 out.append(self._ack(up.link, up.sysid, up.compid, MAV_MISSION_OPERATION_CANCELLED, st.mission_type))
             elif now_s - up.last_request_s > REREQUEST_S:
                 up.last_request_s = now_s

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Mapping, Optional, Sequence
 
 from ..mission.items import (
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_DO_JUMP,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_TIME,
     MAV_CMD_NAV_LOITER_TURNS,
@@ -45,6 +47,9 @@ from ..mission.items import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_INT,
+    MAV_SEVERITY_INFO,
+    MAV_SEVERITY_NOTICE,
+    MAV_SEVERITY_WARNING,
     MissionItem,
 )
 from .l1 import L1Controller, compass_bearing_deg, wrap_180
@@ -70,13 +75,7 @@ MODE_NAMES = {
     MODE_LOITER: "LOITER", MODE_TAKEOFF: "TAKEOFF", MODE_GUIDED: "GUIDED",
 }
 
-# MAV_SEVERITY
-SEVERITY_WARNING = 4
-SEVERITY_NOTICE = 5
-SEVERITY_INFO = 6
 
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_CMD_DO_JUMP = 177
 _CMD_NAMES = {
     MAV_CMD_NAV_WAYPOINT: "WP", MAV_CMD_NAV_LOITER_UNLIM: "LoitUnlim", MAV_CMD_NAV_LOITER_TURNS: "LoitTurns",
     MAV_CMD_NAV_LOITER_TIME: "LoitTime", MAV_CMD_NAV_RETURN_TO_LAUNCH: "RTL", MAV_CMD_NAV_LAND: "Land",
@@ -93,7 +92,7 @@ class SimEvent:
     kind: str
     seq: Optional[int] = None
     text: str = ""
-    severity: int = SEVERITY_INFO
+    severity: int = MAV_SEVERITY_INFO
 
 
 @dataclass(frozen=True)
@@ -248,7 +247,7 @@ class Navigator:
     def _current_loc(self) -> _Loc:
         return _Loc(self.ac.x, self.ac.y, self.ac.alt)
 
-    def _text(self, text: str, severity: int = SEVERITY_INFO) -> None:
+    def _text(self, text: str, severity: int = MAV_SEVERITY_INFO) -> None:
         self.emit(SimEvent("text", None, text, severity))
 
     def _next_nav_cmd(self, start: int) -> Optional[Cmd]:
@@ -287,7 +286,7 @@ class Navigator:
         self.next_wp = loc
         if _proportion(cur.x, cur.y, self.prev_wp, self.next_wp) >= 1.0 and (
                 self.prev_wp.x != self.next_wp.x or self.prev_wp.y != self.next_wp.y):
-            self._text("Resetting previous waypoint", SEVERITY_NOTICE)
+            self._text("Resetting previous waypoint", MAV_SEVERITY_NOTICE)
             self.prev_wp = cur
         self.target_alt = loc.alt
         self.loiter_angle_reset()
@@ -338,7 +337,7 @@ class Navigator:
             self._mission_running = False
         self.mode = mode
         if old != mode:
-            self.emit(SimEvent("mode", None, MODE_NAMES[mode], SEVERITY_INFO))
+            self.emit(SimEvent("mode", None, MODE_NAMES[mode], MAV_SEVERITY_INFO))
         self.fixed_roll = None
         self.climb_override = None
         self.loiter_start_time = None
@@ -530,7 +529,7 @@ class Navigator:
         elif c.id == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             self.set_mode(MODE_RTL)
         else:
-            self._text(f"Skipping invalid cmd #{c.id}", SEVERITY_WARNING)
+            self._text(f"Skipping invalid cmd #{c.id}", MAV_SEVERITY_WARNING)
 
     def _advance(self) -> None:
         c = self._cmd
@@ -760,7 +759,7 @@ class Navigator:
             self.update_waypoint(self.prev_wp if self.crosstrack else self._current_loc(), self.next_wp)
             if _proportion(ac.x, ac.y, self.prev_wp, self.next_wp) >= 1.0 or self.wp_distance < 5.0:
                 self.land_complete = True
-                self._text("Flare", SEVERITY_INFO)
+                self._text("Flare", MAV_SEVERITY_INFO)
             return False
         self.wings_level = True
         self.l1.update_level_flight(ac.yaw)

@@ -16,15 +16,13 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..geo import LocalFrame
-from ..mission.items import MissionItem
+from ..mission.items import MAV_SEVERITY_INFO, MAV_SEVERITY_WARNING, MissionItem
 from .airframe import Airframe, AirframeModel
 from .navigator import (
     MODE_AUTO,
     MODE_FBWA,
     MODE_NAMES,
     MODE_TAKEOFF,
-    SEVERITY_INFO,
-    SEVERITY_WARNING,
     Navigator,
     SimEvent,
     make_cmds,
@@ -204,7 +202,7 @@ class SimVehicle:
         """Change flight mode (ArduPlane custom_mode); False for a mode the simulator lacks."""
         ok = self.nav.set_mode(int(mode))
         if not ok:
-            self._events.append(SimEvent("text", None, f"Mode change to {mode} refused", SEVERITY_WARNING))
+            self._events.append(SimEvent("text", None, f"Mode change to {mode} refused", MAV_SEVERITY_WARNING))
         return ok
 
     def arm(self) -> tuple[bool, str]:
@@ -212,7 +210,7 @@ class SimVehicle:
         if self.nav.armed:
             return True, ""
         self.nav.armed = True
-        self._events.append(SimEvent("text", None, "Arming motors", SEVERITY_INFO))
+        self._events.append(SimEvent("text", None, "Arming motors", MAV_SEVERITY_INFO))
         return True, ""
 
     def disarm(self) -> tuple[bool, str]:
@@ -222,7 +220,7 @@ class SimVehicle:
         if not self.ac.on_ground:
             return False, "Disarm refused: vehicle is flying"
         self.nav.armed = False
-        self._events.append(SimEvent("text", None, "Disarming motors", SEVERITY_INFO))
+        self._events.append(SimEvent("text", None, "Disarming motors", MAV_SEVERITY_INFO))
         return True, ""
 
     def set_guided_target(self, lat: float, lon: float, rel_alt_m: float, radius_m: float | None = None) -> None:

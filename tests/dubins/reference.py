@@ -26,7 +26,7 @@ SNAP = 1e-13  # a sweep within SNAP below 2*pi is a rounded 0
 # Lipschitz in the goal, and a loose tolerance admits near-miss "paths" measurably shorter than
 # any real one (a golden-section search finds them).
 ZERO = 1e-13  # coincident turn circles (relative to rho)
-DOMAIN = 1e-14  # relative slack on |C_s - C_g| >= 2 rho and <= 4 rho
+DOMAIN = 1e-14  # relative slack on |C_s - C_g| <= 4 rho (none on >= 2 rho, see c2c_length)
 PHI = (math.sqrt(5.0) - 1.0) / 2.0  # golden ratio conjugate
 
 _SIDE = {"L": 1.0, "R": -1.0}
@@ -79,7 +79,7 @@ def _candidates(start, goal, rho: float):
                 psi = math.atan2(vy, vx)
                 straight = dist
             else:
-                if dist < 2.0 * rho * (1.0 - DOMAIN):
+                if dist < 2.0 * rho:  # no slack: a clipped straight would not reach the goal
                     continue
                 straight = math.sqrt(max(dist * dist - 4.0 * rho * rho, 0.0))
                 psi = math.atan2(vy, vx) + sa * math.atan2(2.0 * rho, straight)  # not asin: ill-conditioned at 1
@@ -187,7 +187,12 @@ def c2c_length(start, goal, rho: float) -> float:
     for side, ax, ay, bx, by in ((1.0, lsx, lsy, rgx, rgy), (-1.0, rsx, rsy, lgx, lgy)):
         vx, vy = bx - ax, by - ay
         dist = hypot(vx, vy)
-        if dist < 2.0 * rho * (1.0 - DOMAIN):
+        # The full 2 rho, no slack: with the straight clipped to 0 a pair of circles short of
+        # tangency by even 1e-14 relative gives a "path" that misses its goal, and near tangency
+        # (the tiny CC optima of starts on the circle) the golden section finds such near misses
+        # 1e-9..1e-7 shorter than any real path. The tangent case itself is still found, as the
+        # CCC word with a vanishing (snapped) arc on the same circles.
+        if dist < 2.0 * rho:
             continue
         straight = math.sqrt(max(dist * dist - 4.0 * rho * rho, 0.0))
         psi = atan2(vy, vx) + side * atan2(2.0 * rho, straight)

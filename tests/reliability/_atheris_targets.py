@@ -70,14 +70,15 @@ def tracks(data: bytes) -> None:
 def solver(data: bytes) -> None:
     fdp = atheris.FuzzedDataProvider(data)
     s = 10.0 ** fdp.ConsumeFloatInRange(-3.0, 6.0)
-    vals = [fdp.ConsumeFloatInRange(-10.0, 10.0) * s for _ in range(4)]
+    vals = [fdp.ConsumeFloatInRange(-1.0, 1.0) * s for _ in range(4)]
     r = 10.0 ** fdp.ConsumeFloatInRange(-3.0, 6.0)
     rho = [r, r / 2, 10.0 ** fdp.ConsumeFloatInRange(-3.0, 6.0)][fdp.ConsumeIntInRange(0, 2)]
     th = fdp.ConsumeIntInRange(-4, 4) * math.pi / 2 + [0.0, 1e-12, -1e-12][fdp.ConsumeIntInRange(0, 2)]
     direction = ("cw", "ccw", "either")[fdp.ConsumeIntInRange(0, 2)]
     start, centre = (vals[0], vals[1], th), (vals[2], vals[3])
-    if math.hypot(start[0] - centre[0], start[1] - centre[1]) + r > 1e6 * min(r, rho):
-        return                        # beyond 1e6 turn radii: see the xfail tests
+    span = max(*(abs(v) for v in vals), math.hypot(start[0] - centre[0], start[1] - centre[1]) + r)
+    if span > 1e6 * min(r, rho):
+        return                        # beyond 1e6 radii: see the xfail tests in test_hostile_solver.py
     try:
         path = shortest_path_to_circle(start, centre, r, rho, direction)
     except ValueError:

@@ -47,10 +47,16 @@ def circle_problem(draw):
     return start, (cx, cy), r, rho
 
 
+def _span(start, center, r) -> float:
+    """Largest magnitude of the problem: coordinates and distance to the circle."""
+    return max(abs(start[0]), abs(start[1]), abs(center[0]), abs(center[1]),
+               math.hypot(start[0] - center[0], start[1] - center[1]) + r)
+
+
 def _within_1e6_turn_radii(start, center, r, rho) -> None:
-    """The properties are asserted up to 1e6 radii from the circle (see the xfail tests beyond)."""
-    far = math.hypot(start[0] - center[0], start[1] - center[1]) + r
-    assume(far <= 1e6 * min(r, rho))
+    """The properties are asserted while every coordinate is within 1e6 radii (circle and turn) of
+    the origin; beyond that see the xfail tests."""
+    assume(_span(start, center, r) <= 1e6 * min(r, rho))
 
 
 @st.composite
@@ -81,6 +87,19 @@ def test_far_start_near_axis_heading_ends_on_the_circle(problem, want):
 def test_very_far_start_does_not_crash():
     shortest_path_to_circle((-399327.6004039324, 1.9098709664082902, 1e-12), (0.0, 0.0),
                             0.0010609473070529996, 0.001461206007365891, "cw")
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.dubins.shortest_path_to_circle raises RuntimeError('no candidate path verified (internal "
+    "error)') for start (1e6 - 281.23798257671297, 1e6 + 0.0007236935198307037, 0), centre (1e6, 1e6), "
+    "radius 0.001, turn_radius 0.001, 'cw' (coordinates within the 1e6 m scale; the same problem at the "
+    "origin, or offset by 1e5, gives RSL). Found by atheris."))
+def test_large_coordinates_small_circle_does_not_crash():
+    off = 1e6
+    path = shortest_path_to_circle((off - 281.23798257671297, off + 0.0007236935198307037, 0.0), (off, off),
+                                   1e-3, 1e-3, "cw")
+    x, y, _ = path.end
+    assert abs(math.hypot(x - off, y - off) - 1e-3) <= 1e-6
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -156,7 +175,7 @@ def test_batch_agrees_with_scalar(problems, want):
     batch = shortest_paths_to_circle(starts, centers, radii, rhos, want)
     assert np.all(np.isfinite(batch.length))
     for i, (start, center, r, rho) in enumerate(problems):
-        if math.hypot(start[0] - center[0], start[1] - center[1]) + r > 1e6 * min(r, rho):
+        if _span(start, center, r) > 1e6 * min(r, rho):
             continue
         one = shortest_path_to_circle(start, center, r, rho, want)
         tol = _tol(start, center, r, rho)

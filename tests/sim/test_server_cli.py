@@ -15,7 +15,8 @@ import pytest
 from _server_support import connect, wait_for
 
 from loiterpath.cli import build_parser, main
-from loiterpath.cli.sim import signing_key, wind_vector
+from loiterpath.cli.sim import signing_key
+from loiterpath.mission.turn_radius import wind_from as wind_vector
 from loiterpath.errors import InputError
 
 
