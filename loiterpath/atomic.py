@@ -1,42 +1,79 @@
-"""Atomic file writes: a file is written whole or not at all."""
+"""Atomic file writes: a file is written whole or not at all.
+
+Data goes to a temporary file in the target's folder, is flushed to disk, given the mode the file
+would have had (the old file's, or 0o666 less the umask), and renamed over the target. An
+interrupted write leaves the old file (or no file) in place, never a partial one.
+"""
 
 from __future__ import annotations
 
 import os
 import tempfile
 from pathlib import Path
+from typing import BinaryIO
 
 from .errors import InputError
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+class AtomicFile:
+    """A binary file that appears at ``path`` only on :meth:`commit` (streaming writes).
 
-    An interrupted write leaves the old file (or no file) in place, never a partial one.
-    Raises :class:`InputError` when the folder does not exist or is not writable.
+    ``abort()`` (or an exception inside a ``with`` block) removes the temporary file and leaves the
+    target untouched. Raises :class:`InputError` when the folder is missing or not writable.
     """
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"cannot write {target}: folder {folder} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise InputError(f"cannot write {target}: {exc.strerror or exc}") from exc
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fchmod(fh.fileno(), _mode_for(target))
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        if not folder.is_dir():
+            raise InputError(f"cannot write {self.path}: folder {folder} does not exist")
         try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return target
+            fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
+        except OSError as exc:
+            raise InputError(f"cannot write {self.path}: {exc.strerror or exc}") from exc
+        self.file: BinaryIO = os.fdopen(fd, "wb")
+        self._done = False
+
+    def write(self, data: bytes) -> int:
+        return self.file.write(data)
+
+    def commit(self) -> Path:
+        """Flush, fsync and rename into place; returns the path."""
+        if self._done:
+            return self.path
+        try:
+            self.file.flush()
+            os.fchmod(self.file.fileno(), _mode_for(self.path))
+            os.fsync(self.file.fileno())
+            self.file.close()
+            os.replace(self._tmp, self.path)
+        except BaseException:
+            self.abort()
+            raise
+        self._done = True
+        return self.path
+
+    def abort(self) -> None:
+        """Drop what was written; the target is left as it was."""
+        if self._done:
+            return
+        self._done = True
+        try:
+            self.file.close()
+        finally:
+            try:
+                os.unlink(self._tmp)
+            except OSError:
+                pass
+
+    def __enter__(self) -> "AtomicFile":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.abort()
 
 
 def _mode_for(target: Path) -> int:
@@ -47,6 +84,13 @@ def _mode_for(target: Path) -> int:
         umask = os.umask(0)
         os.umask(umask)
         return 0o666 & ~umask
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (see the module docstring)."""
+    with AtomicFile(path) as f:
+        f.write(data)
+    return f.path
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:

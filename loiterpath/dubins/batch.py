@@ -49,8 +49,30 @@ class BatchPaths:
                           turn_radius=float(self.turn_radii[i]), direction=str(self.direction[i]))
 
 
+def _layout(direction):
+    """Fixed candidate slots of a plan: per family (name, params, first slot, outputs), and the
+    slots' codes (M, 3), sigmas (M,) and turn signs (M, 3), with the first CCC slot."""
+    fams, codes, sigmas = [], [], []
+    first_ccc = None
+    for name, params, outputs in _PLANS[direction]:
+        if name == "ccc" and first_ccc is None:
+            first_ccc = len(codes)
+        fams.append((name, params, len(codes), [i for i, _, _ in outputs]))
+        for _, code, sigma in outputs:
+            codes.append(code)
+            sigmas.append(sigma)
+    code_arr = np.array(codes, dtype=np.int64)
+    return fams, code_arr, np.array(sigmas), _SIGN[code_arr], first_ccc
+
+
+_LAYOUTS = {key: _layout(key) for key in _SIGMAS}
+
+
 def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
-    """(sigma, codes (n, 3), segment lengths (n, 3)) for one chunk of problems."""
+    """(sigma, codes (n, 3), segment lengths (n, 3)) for one chunk of problems.
+
+    Every candidate has a fixed slot (plan order); a family evaluated on a subset of the rows
+    writes only those rows. Slots left at inf are never chosen, so their segments stay unset."""
     ops = fam.VECTOR
     n = x0.shape[0]
     px = x0 - cx
@@ -59,71 +81,89 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     hy = np.sin(th0)
     scale, tol, vtol, htol, hslope = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
-    Ls, segs, codes, sigmas = [], [], [], []
+    fams, code_arr, sig_arr, kinds_arr, first_ccc = _LAYOUTS[direction]
+    M = code_arr.shape[0]
+    L = np.full((M, n), np.inf)
+    seg = np.empty((M, 3, n))
     best = None
-    for name, params, outputs in _PLANS[direction]:
-        need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol) \
-            if name in ("arc", "cc", "ccc") else None
-        if name == "ccc":
-            if best is None:
-                best = np.min(np.array(Ls), axis=0)
-            need = need & (best > fam.ccc_floor(rho))
-        if need is None:
-            found = fam.evaluate(ops, name, params, ctx)
-        else:
+    for name, params, slot, picks in fams:
+        if name in ("arc", "cc", "ccc"):
+            need = fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol)
+            if name == "ccc":
+                if best is None:
+                    best = L[:first_ccc].min(axis=0)
+                need &= best > fam.ccc_floor(rho)
             idx = np.flatnonzero(need)
-            if idx.size:
+            if not idx.size:
+                continue  # no row has this family: its slots stay inf
+            if idx.size == n:
+                found = fam.evaluate(ops, name, params, ctx)
+                idx = None
+            else:
                 sub = {key: (tuple(v[idx] for v in val) if isinstance(key, tuple) else val[idx])
                        for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
-                found = fam._put(idx, n, fam.evaluate(ops, name, params, sub))
+                found = fam.evaluate(ops, name, params, sub)
+        else:
+            found = fam.evaluate(ops, name, params, ctx)
+            idx = None
+        for k, i in enumerate(picks):
+            cand = found[i]
+            j = slot + k
+            if idx is None:
+                L[j] = cand[0]
+                seg[j, 0] = cand[1]
+                seg[j, 1] = cand[2]
+                seg[j, 2] = cand[3]
             else:
-                continue  # no row has this family: leave its slots out (order is kept)
-        for i, code, sigma in outputs:
-            L, a1, a2, a3 = found[i]
-            Ls.append(L)
-            segs.append((a1, a2, a3))
-            codes.append(code)
-            sigmas.append(sigma)
-    L = np.array(Ls)  # (M, n)
-    seg = np.empty((len(segs), 3, n))
-    for j, (a1, a2, a3) in enumerate(segs):
-        seg[j, 0] = a1
-        seg[j, 1] = a2
-        seg[j, 2] = a3
-    code_arr = np.array(codes, dtype=np.int64)  # (M, 3)
-    sig_arr = np.array(sigmas)
-    cols = np.arange(n)
+                L[j, idx] = cand[0]
+                sj = seg[j]
+                sj[0, idx] = cand[1]
+                sj[1, idx] = cand[2]
+                sj[2, idx] = cand[3]
     chosen = np.zeros(n, dtype=np.int64)
-    todo = cols
-    L0 = L.copy()
+    todo = None  # None: all rows (no copy on the first, usually only, round)
+    L0 = None
     for relax in fam.VERIFY_RELAX:  # a relaxed second pass only where nothing verified (never seen)
-        if relax != fam.VERIFY_RELAX[0]:
+        if relax != fam.VERIFY_RELAX[0] and L0 is not None:
             L[:, todo] = L0[:, todo]
         exhausted = []
-        while todo.size:
-            Lt = L[:, todo]
+        while todo is None or todo.size:
+            Lt = L if todo is None else L[:, todo]
             lmin = Lt.min(axis=0)
             done = ~np.isfinite(lmin)
             if done.any():
+                if todo is None:
+                    todo = np.arange(n)
                 exhausted.append(todo[done])
                 todo = todo[~done]
                 Lt = Lt[:, ~done]
                 lmin = lmin[~done]
                 if not todo.size:
                     break
-            thr = lmin + fam.TIE_REL * (lmin + scale[todo])
+            rows = slice(None) if todo is None else todo
+            thr = lmin + fam.TIE_REL * (lmin + scale[rows])
             j = np.argmax(Lt <= thr, axis=0)
-            sg = seg[j, :, todo]
-            kinds = _SIGN[code_arr[j]]
-            x, y, th = fam.integrate(ops, px[todo], py[todo], th0[todo], rho[todo], kinds.T, sg.T)
-            htol_j = htol[todo] + hslope[todo] * Lt[j, np.arange(todo.size)]
-            good = fam.verify(ops, x, y, th, r[todo], sig_arr[j], relax * vtol[todo], relax * htol_j)
+            m = j.shape[0]
+            if todo is None:
+                sg = seg[j, :, np.arange(n)]
+            else:
+                sg = seg[j, :, todo]
+            x, y, th = fam.integrate(ops, px[rows], py[rows], th0[rows], rho[rows], kinds_arr[j].T, sg.T)
+            htol_j = htol[rows] + hslope[rows] * Lt[j, np.arange(m)]
+            good = fam.verify(ops, x, y, th, r[rows], sig_arr[j], relax * vtol[rows], relax * htol_j)
+            if todo is None:
+                todo = np.arange(n)
             chosen[todo[good]] = j[good]
-            L[j[~good], todo[~good]] = np.inf
-            todo = todo[~good]
+            bad = ~good
+            if bad.any():
+                if L0 is None:
+                    L0 = L.copy()
+                L[j[bad], todo[bad]] = np.inf
+            todo = todo[bad]
         todo = np.concatenate(exhausted) if exhausted else todo
     if todo.size:
         raise RuntimeError("no candidate path verified (internal error); please report the inputs")
+    cols = np.arange(n)
     return sig_arr[chosen], code_arr[chosen], seg[chosen, :, cols]
 
 

@@ -14,13 +14,12 @@ from __future__ import annotations
 import math
 import os
 import struct
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Optional
 
-from ..errors import InputError
+from ..atomic import AtomicFile
 from .connection import MAVLINK, Link
 from .errors import LinkLost, Timeout
 from .vehicle import mode_name
@@ -148,12 +147,7 @@ class TlogRecorder:
     def __init__(self, link: Link, path: str | os.PathLike, *, include_sent: bool = False):
         self.link = link
         self.path = Path(path)
-        folder = self.path.parent if str(self.path.parent) else Path(".")
-        if not folder.is_dir():
-            raise InputError(f"cannot record {self.path}: folder {folder} does not exist")
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
-        self._tmp = tmp
-        self._fh = os.fdopen(fd, "wb")
+        self._out = AtomicFile(self.path)
         self.count = 0
         self.include_sent = include_sent
         self._closed = False
@@ -163,7 +157,7 @@ class TlogRecorder:
 
     def _write(self, buf: bytes) -> None:
         usec = int(time.time() * 1e6) & ~3
-        self._fh.write(struct.pack(">Q", usec) + bytes(buf))
+        self._out.write(struct.pack(">Q", usec) + bytes(buf))
         self.count += 1
 
     def _on_message(self, msg) -> None:
@@ -182,18 +176,7 @@ class TlogRecorder:
         self.link.remove_listener(self._on_message)
         if self.include_sent and self.link.mav.send_callback == self._on_sent:
             self.link.mav.send_callback = None
-        try:
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
-            self._fh.close()
-            os.replace(self._tmp, self.path)
-        except BaseException:
-            try:
-                os.unlink(self._tmp)
-            except OSError:
-                pass
-            raise
-        return self.path
+        return self._out.commit()
 
     def __enter__(self) -> "TlogRecorder":
         return self

@@ -16,8 +16,12 @@ mode_loiter.cpp; written here in our own words):
   sign picks the direction unless the item says counter-clockwise); in AUTO, while the loiter has
   not started and the centre is more than 3 radii away, the aircraft tracks the line towards the
   centre; turns are counted (bearing change to the centre) only once the L1 loop is on the circle;
-  after the turns (or time) it waits until its ground course is within 10 deg (+10 deg per full lap)
-  of the bearing to the next item, unless that item lies within 1.05 WP_LOITER_RAD of the centre;
+  after the turns (or time) it waits until lined up with the next item, by ArduPlane master's rule
+  (default; mode_loiter.cpp after PR #26102): the aircraft projected onto the circle the loop steers
+  to, its tangent there within 10 deg (+10 deg per full lap) of the bearing from that point to the
+  next item (for an item inside the circle, of the tangent where the circle meets it, advanced by
+  a chord angle); ``SIM_LOIT_EXIT`` 1 / 2 select the 4.5-era rule (own ground course and bearing;
+  0.99 / 1.05 x the loiter radius) and the older one (within 1.05 WP_LOITER_RAD exits at once);
   with param4 > 0 (``loiter_xtrack``) the next leg starts from the exit point, otherwise from the
   centre; param2 ("heading required") is not stored by ArduPilot, so the heading wait always
   applies; a 0-turn LOITER_TURNS is left as soon as it is on the circle and lined up;
@@ -82,6 +86,21 @@ _CMD_NAMES = {
     MAV_CMD_NAV_TAKEOFF: "Takeoff", MAV_CMD_DO_CHANGE_SPEED: "ChangeSpeed", MAV_CMD_DO_JUMP: "Jump",
 }
 LOITER_RADIUS_DEFAULT = 60.0
+
+#: Loiter-exit ("heading lined up") rules, picked by the simulator-only parameter ``SIM_LOIT_EXIT``:
+#: 0 ArduPlane master (PR #26102, 2024: projected position, tangent, chord rule; the default),
+#: 1 the 4.5-era rule (own course and bearing; 0.99 / 1.05 x the loiter's radius),
+#: 2 older releases (own course and bearing; next item within 1.05 WP_LOITER_RAD exits at once).
+LOITER_EXIT_MASTER, LOITER_EXIT_45, LOITER_EXIT_OLD = 0, 1, 2
+
+
+def loiter_exit_rule(params: Mapping[str, float]) -> int:
+    """The loiter-exit rule ``SIM_LOIT_EXIT`` selects (unknown values fall back to master)."""
+    try:
+        v = int(float(params.get("SIM_LOIT_EXIT", LOITER_EXIT_MASTER)))
+    except (TypeError, ValueError):
+        return LOITER_EXIT_MASTER
+    return v if v in (LOITER_EXIT_MASTER, LOITER_EXIT_45, LOITER_EXIT_OLD) else LOITER_EXIT_MASTER
 
 
 @dataclass(frozen=True)
@@ -737,20 +756,76 @@ class Navigator:
             return True
         if init:
             self.loiter_sum_cd = 0.0
+        rule = loiter_exit_rule(self.params)
+        if rule == LOITER_EXIT_MASTER:
+            lined_up = self._lined_up_master(nxt)
+        elif rule == LOITER_EXIT_45:
+            lined_up = self._lined_up_45(nxt)
+        else:
+            lined_up = self._lined_up_old(nxt)
+        return lined_up
+
+    def _heading_within(self, bearing_deg: float, heading_deg: float, margin_deg: float = 10.0) -> bool:
+        """ArduPlane's isHeadingLinedUp_cd: within the margin, widened by 10 deg per full lap; with
+        loiter_xtrack the next leg then starts here."""
+        expanded = 10.0 * int(abs(self.loiter_sum_cd) // 36000)
+        if abs(wrap_180(bearing_deg - heading_deg)) <= margin_deg + expanded:
+            if self.next_wp.loiter_xtrack:
+                self.next_wp = self._current_loc()
+            return True
+        return False
+
+    def _lined_up_old(self, nxt: Cmd) -> bool:
+        """Releases before 4.5: leave at once for a next item within 1.05 WP_LOITER_RAD of the
+        centre, else compare the ground course with the bearing from the aircraft."""
         centre = self.next_wp
         wlr = abs(self.p("WP_LOITER_RAD", 80.0))
         if math.hypot(nxt.x - centre.x, nxt.y - centre.y) < wlr * 1.05:
             return True
         ac = self.ac
-        bearing = compass_bearing_deg(nxt.x - ac.x, nxt.y - ac.y)
-        course = compass_bearing_deg(ac.vx, ac.vy)
-        err = abs(wrap_180(bearing - course))
-        expanded = 10.0 * int(abs(self.loiter_sum_cd) // 36000)
-        if err <= 10.0 + expanded:
-            if self.next_wp.loiter_xtrack:
-                self.next_wp = self._current_loc()
+        return self._heading_within(compass_bearing_deg(nxt.x - ac.x, nxt.y - ac.y),
+                                    compass_bearing_deg(ac.vx, ac.vy))
+
+    def _lined_up_45(self, nxt: Cmd) -> bool:
+        """4.5-era rule: thresholds on the loiter's own (commanded) radius: inside 0.99 R leave at
+        once, inside 1.05 R a 20 deg margin; ground course vs bearing from the aircraft."""
+        centre = self.next_wp
+        d = math.hypot(nxt.x - centre.x, nxt.y - centre.y)
+        r = abs(self.loiter_radius)
+        if d < 0.99 * r:
             return True
-        return False
+        ac = self.ac
+        bearing = compass_bearing_deg(nxt.x - ac.x, nxt.y - ac.y)
+        return self._heading_within(bearing, compass_bearing_deg(ac.vx, ac.vy),
+                                    20.0 if d < 1.05 * r else 10.0)
+
+    def _lined_up_master(self, nxt: Cmd) -> bool:
+        """Master (ArduPilot PR #26102): the aircraft projected onto the circle the L1 loop steers
+        to (its corrected radius); the tangent there against the bearing from that projected point
+        to the next item, or, for an item inside the circle, the tangent where the circle meets
+        it advanced by the angle of a chord as long as the item is deep inside."""
+        ac = self.ac
+        centre = self.next_wp
+        nav_r = L1Controller.loiter_radius(abs(self.loiter_radius), ac.eas2tas, self.p("NAVL1_LIM_BANK", 0.0),
+                                           self.target_eas)
+        if nav_r <= 0.0:
+            return True
+        tx, ty = nxt.x - centre.x, nxt.y - centre.y
+        t_dist = math.hypot(tx, ty)
+        if t_dist <= 0.0:
+            return True
+        ax, ay = ac.x - centre.x, ac.y - centre.y
+        a_dist = math.hypot(ax, ay)
+        px, py = (ax / a_dist * nav_r, ay / a_dist * nav_r) if a_dist > 0.0 else (0.0, 0.0)
+        direction = self.loiter_direction
+        if t_dist >= nav_r:
+            target_bearing = compass_bearing_deg(tx - px, ty - py)
+        else:
+            chord = nav_r - t_dist
+            seg = math.degrees(2.0 * math.asin(min(1.0, chord / (2.0 * nav_r))))
+            target_bearing = compass_bearing_deg(tx, ty) + (90.0 - seg) * direction
+        tangent = compass_bearing_deg(px, py) + 90.0 * direction
+        return self._heading_within(target_bearing, tangent)
 
     def _verify_land(self, c: Cmd) -> bool:
         """Simplified landing: fly to the point, then descend straight ahead and stop on the ground."""
