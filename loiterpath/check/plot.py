@@ -15,6 +15,7 @@ import numpy as np
 
 from ..atomic import write_bytes_atomic
 from ..errors import InputError
+from ..files.route_png import heading_marker
 from ..geo import LocalFrame
 from ..mission.plan import Plan
 from .metrics import PHASE_BEFORE, PHASE_LOITER, PHASE_TRANSIT
@@ -81,7 +82,7 @@ def plot_report(plan: Plan, track: Track, report: Report, path: str | os.PathLik
         if wp.shape[0]:
             ax.plot(wx, wy, "s", mfc="white", mec="black", ms=6, label="waypoints", zorder=6)
         sx, sy, sth = plan.path.start
-        ax.plot([sx], [sy], marker=(3, 0, math.degrees(sth) - 90), color="black", ms=11, ls="none",
+        ax.plot([sx], [sy], marker=heading_marker(sth), color="black", ms=13, ls="none",
                 label="plan start", zorder=6)
         ax.plot([0], [0], "+", color="tab:blue", ms=12, mew=2, label="sensor (circle centre)", zorder=6)
         if before.any():

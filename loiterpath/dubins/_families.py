@@ -82,8 +82,10 @@ class _VectorOps:
 
     @staticmethod
     def wrap(a, snap):
-        a = np.where(a < 0.0, a + TWO_PI, a)
-        return np.where((a < snap) | (a > TWO_PI - snap), 0.0, a)
+        """In place on ``a`` (a temporary of the caller's)."""
+        np.add(a, TWO_PI, out=a, where=a < 0.0)
+        np.copyto(a, 0.0, where=(a < snap) | (a > TWO_PI - snap))
+        return a
 
 
 SCALAR = _ScalarOps()
@@ -96,21 +98,46 @@ def _take(ok, arrays):
     return idx, [a[idx] if isinstance(a, np.ndarray) and a.ndim else a for a in arrays]
 
 
+class Rows(tuple):
+    """Vector mode: a candidate (length, seg1, seg2, seg3) computed on the rows ``idx`` only (it
+    does not exist, length inf, on the other rows)."""
+
+    idx: np.ndarray
+
+    def __new__(cls, idx, cand):
+        self = super().__new__(cls, cand)
+        self.idx = idx
+        return self
+
+
 def _put(idx, n, cands):
-    """Vector mode: scatter candidates computed on ``idx`` back to n rows (inf / 0 elsewhere)."""
-    out = []
-    for cand in cands:
-        full = [np.full(n, INF)] + [np.zeros(n) for _ in cand[1:]]
-        for arr, vals in zip(full, cand):
-            arr[idx] = vals
-        out.append(tuple(full))
-    return out
+    """Vector mode: candidates computed on the rows ``idx`` of n, as :class:`Rows`."""
+    return [Rows(idx, cand) for cand in cands]
+
+
+def full_rows(cand, n):
+    """Vector mode: a candidate as n-row arrays (inf / 0 off its rows)."""
+    if not isinstance(cand, Rows):
+        return cand
+    full = [np.full(n, INF)] + [np.zeros(n) for _ in cand[1:]]
+    for arr, vals in zip(full, cand):
+        arr[cand.idx] = vals
+    return tuple(full)
 
 
 def arc_angle(ops, s, ax, ay, bx, by, snap):
     """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; results
     within ``snap`` (rad) of 0 or 2*pi are snapped to 0."""
-    return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by), snap)
+    if ops.scalar:
+        return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by), snap)
+    # the same arithmetic with fewer temporaries (s is +-1: the product is exact)
+    cr = np.multiply(ax, by)
+    cr -= ay * bx
+    if s != 1.0:
+        cr *= s
+    dt = np.multiply(ax, bx)
+    dt += ay * by
+    return ops.wrap(np.arctan2(cr, dt, out=cr), snap)
 
 
 def snap_angle(tol, rho):

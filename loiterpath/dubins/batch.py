@@ -17,7 +17,7 @@ from .path import DubinsPath, Segment
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
-_CHUNK = 4096
+_CHUNK = 65536
 #: Word of each code triple c0*16 + c1*4 + c2 (codes 0 none, 1 L, 2 R, 3 S), after compaction.
 _WORDS = np.array(
     ["".join(fam.CODE_KIND[(i >> sh) & 3] for sh in (4, 2, 0)) for i in range(64)], dtype="<U3"
@@ -100,8 +100,9 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
                 found = fam.evaluate(ops, name, params, ctx)
                 idx = None
             else:
-                sub = {key: (tuple(v[idx] for v in val) if isinstance(key, tuple) else val[idx])
-                       for key, val in ctx.items() if not isinstance(key, tuple) or key[0] == "c1"}
+                c1 = ctx[("c1", params[0])]
+                sub = {"hx": ctx["hx"][idx], "hy": ctx["hy"][idx], "r": r[idx], "rho": rho[idx],
+                       "tol": tol[idx], ("c1", params[0]): (c1[0][idx], c1[1][idx], c1[2][idx])}
                 found = fam.evaluate(ops, name, params, sub)
         else:
             found = fam.evaluate(ops, name, params, ctx)
@@ -109,17 +110,22 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
         for k, i in enumerate(picks):
             cand = found[i]
             j = slot + k
-            if idx is None:
+            rows = idx
+            if isinstance(cand, fam.Rows):  # known on a subset of the evaluated rows
+                rows = cand.idx if idx is None else idx[cand.idx]
+                if not rows.size:
+                    continue
+            if rows is None:
                 L[j] = cand[0]
                 seg[j, 0] = cand[1]
                 seg[j, 1] = cand[2]
                 seg[j, 2] = cand[3]
             else:
-                L[j, idx] = cand[0]
+                L[j, rows] = cand[0]
                 sj = seg[j]
-                sj[0, idx] = cand[1]
-                sj[1, idx] = cand[2]
-                sj[2, idx] = cand[3]
+                sj[0, rows] = cand[1]
+                sj[1, rows] = cand[2]
+                sj[2, rows] = cand[3]
     chosen = np.zeros(n, dtype=np.int64)
     todo = None  # None: all rows (no copy on the first, usually only, round)
     L0 = None

@@ -8,6 +8,7 @@ suffix                format                                 writes from        
 ``.geojson``          GeoJSON route (RFC 7946)               Plan                 --
 ``.kml``              KML 2.2 route (Google Earth)           Plan                 --
 ``.json``             the loiterpath Plan itself             Plan                 Plan, Mission
+``.png``              a picture of the route (matplotlib)    Plan                 --
 ====================  =====================================  ===================  ==========
 
 Every write is atomic (temporary file + rename): a file is written whole or not at all. Suffixes are
@@ -23,7 +24,7 @@ from typing import Optional, Union
 from ..errors import InputError
 from ..mission.items import Mission
 from ..mission.plan import Plan
-from . import geojson, kml, plan_json, qgc_plan, wpl
+from . import geojson, kml, plan_json, qgc_plan, route_png, wpl
 
 #: Suffix -> format name.
 FORMATS = {
@@ -32,6 +33,7 @@ FORMATS = {
     ".geojson": "geojson",
     ".kml": "kml",
     ".json": "plan-json",
+    ".png": "png",
 }
 SUFFIXES: tuple[str, ...] = tuple(FORMATS)
 #: Suffixes a bare Mission can be written to, and read back from.
@@ -98,6 +100,8 @@ def write(obj: Union[Plan, Mission], path: Union[str, os.PathLike]) -> Path:
         return geojson.write_geojson(plan, target)
     if fmt == "kml":
         return kml.write_kml(plan, target)
+    if fmt == "png":
+        return route_png.write_route_png(plan, target)
     return plan_json.write_plan_json(plan, target)
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 import collections
 import logging
 import math
-import struct
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -61,6 +60,7 @@ from ..mission.items import (
     Mission,
     MissionItem,
 )
+from ..mission.quantize import float32
 from ..progress import ProgressCallback
 from .command import MAV_RESULT_ACCEPTED, command_long, no_answer_hint
 from .connection import MAVLINK, Link
@@ -131,14 +131,10 @@ def check_conventions(link: Link, mission: Mission) -> None:
 
 
 # ----------------------------------------------------------------------------- comparison
-def _f32(v: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", v))[0] if math.isfinite(v) else v
-
-
 def _same_float(a: float, b: float, tol: float = 0.0) -> bool:
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
-    a32, b32 = _f32(a), _f32(b)
+    a32, b32 = float32(a), float32(b)
     return abs(a32 - b32) <= max(tol, 1e-6 * max(1.0, abs(a32)))
 
 
@@ -241,7 +237,7 @@ def compare_items(sent: MissionItem, got: MissionItem, autopilot: str) -> list[s
             out.append(f"latitude sent {sent.lat_deg:.7f} stored {got.lat_deg:.7f}")
         if abs(sent.lon_e7 - got.lon_e7) > 1:
             out.append(f"longitude sent {sent.lon_deg:.7f} stored {got.lon_deg:.7f}")
-        if not (math.isfinite(got.alt_m) and abs(_f32(sent.alt_m) - got.alt_m) <= 0.011):
+        if not (math.isfinite(got.alt_m) and abs(float32(sent.alt_m) - got.alt_m) <= 0.011):
             out.append(f"altitude sent {sent.alt_m:.2f} stored {got.alt_m:.2f}")
     out += _ap_param_diffs(sent, got) if autopilot == "ardupilot" else _px4_param_diffs(sent, got)
     return out

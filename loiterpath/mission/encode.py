@@ -98,6 +98,12 @@ STRAIGHT_END_LEAD_S = 0.5
 #: Arcs sweeping less than this (deg) are flown as a waypoint corner, not a loiter: ArduPlane
 #: only tests the exit once its L1 loop is on the circle, which can come after a short arc's end.
 MIN_LOITER_SWEEP_DEG = 0.5
+#: The same for the path's first arc, which the aircraft enters from wherever it really is: a few
+#: degrees off the planned heading (a normal prediction error) the L1 loop reports the loiter
+#: captured only after such a short arc's exit heading has passed, and it flies a whole extra
+#: circle (+15 s at 52 m). Measured in the simulator (52 m turns, entered 4-8 deg off): 14-60 deg
+#: first arcs cost the circle, 76 deg ones did not; shorter first arcs are flown as a corner.
+MIN_FIRST_LOITER_SWEEP_DEG = 70.0
 
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
@@ -224,7 +230,9 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
     lead = math.radians(EXIT_LEAD_DEG)
     reach = EXIT_TARGET_DISTANCE_M
     mid = 0.5 * (rho + arc_nav_radius_m)  # between the flown and the nav circle
-    loiter_kinds = [s.kind != "S" and s.length / rho >= min_sweep for s in segs]
+    min_first = math.radians(MIN_FIRST_LOITER_SWEEP_DEG)
+    loiter_kinds = [s.kind != "S" and s.length / rho >= (min_first if i == 0 else min_sweep)
+                    for i, s in enumerate(segs)]
     for i, seg in enumerate(segs):
         s_end = float(bounds[i + 1])
         x1, y1, th1 = poses[i + 1]

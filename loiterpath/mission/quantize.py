@@ -18,6 +18,7 @@ autopilot makes of any value sent.
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
@@ -49,6 +50,19 @@ def _radius(value) -> float:
     return abs(r)
 
 
+def float32(value: float) -> float:
+    """``value`` rounded to IEEE single precision, as MAVLink carries params and float coordinates."""
+    return struct.unpack("<f", struct.pack("<f", value))[0]
+
+
+def ardupilot_loiter_radius(abs_radius_m: float) -> float:
+    """|radius| (m) ArduPilot's LOITER_TURNS keeps of a finite ``|param3|`` >= 0 (module docstring):
+    whole metres (truncated) up to 255 m, 10 m steps (truncated) above, at most 2550 m."""
+    if abs_radius_m <= ARDUPILOT_FINE_LIMIT_M:
+        return float(int(abs_radius_m))
+    return float(min(255, int(abs_radius_m * 0.1)) * 10)
+
+
 def quantize_loiter_radius(radius_m: float, autopilot: str = "ardupilot") -> float:
     """|radius| (m) the autopilot stores and flies for a LOITER_TURNS param3 of ``radius_m``.
 
@@ -59,9 +73,7 @@ def quantize_loiter_radius(radius_m: float, autopilot: str = "ardupilot") -> flo
     r = float(np.float32(_radius(radius_m)))  # MAVLink carries param3 as float32
     if ap == "px4":
         return r
-    if r <= ARDUPILOT_FINE_LIMIT_M:
-        return float(int(r))
-    return float(min(255, int(r * 0.1)) * 10)
+    return ardupilot_loiter_radius(r)
 
 
 def is_representable_loiter_radius(radius_m: float, autopilot: str = "ardupilot") -> bool:

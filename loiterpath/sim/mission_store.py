@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import logging
 import math
-import struct
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
 
@@ -68,6 +67,7 @@ from ..mission.items import (  # noqa: F401  (the MAV_MISSION_* results are also
     MAV_SEVERITY_WARNING,
     MissionItem,
 )
+from ..mission.quantize import ardupilot_loiter_radius, float32
 
 log = logging.getLogger(__name__)
 
@@ -133,11 +133,6 @@ class Outgoing:
     fields: dict = field(default_factory=dict)
 
 
-def _f32(value: float) -> float:
-    """Round to IEEE single precision (the autopilot converts float MISSION_ITEM degrees in float32)."""
-    return struct.unpack("<f", struct.pack("<f", value))[0]
-
-
 def _u(value: float, hi: int) -> int:
     """Float -> unsigned integer as the autopilot stores it: truncated, clamped to 0..hi."""
     if not math.isfinite(value) or value <= 0:
@@ -182,7 +177,7 @@ def quantise(command: int, p1: float, p2: float, p3: float, p4: float) -> tuple[
         else:
             turns = float(_u(p1, 255))
         a = abs(p3)
-        radius = float(_u(a, 255)) if a <= 255.0 else float(_u(a * 0.1, 255) * 10)
+        radius = ardupilot_loiter_radius(a) if math.isfinite(a) else 0.0
         return (turns, 0.0, -radius if p3 < 0 else radius, 1.0 if p4 > 0 else 0.0)
     if command == MAV_CMD_NAV_LOITER_TIME:
         return (float(_u(p1, 65535)), 0.0, -1.0 if p3 < 0 else 1.0, 1.0 if p4 > 0 else 0.0)
@@ -477,7 +472,8 @@ class MissionStore:
                 return [self._ack(link, sysid, compid, MAV_MISSION_INVALID_PARAM5_X, mtype)]
             if not (math.isfinite(y) and abs(y) <= 180.0):
                 return [self._ack(link, sysid, compid, MAV_MISSION_INVALID_PARAM6_Y, mtype)]
-            xi, yi = int(_f32(_f32(x) * _f32(1e7))), int(_f32(_f32(y) * _f32(1e7)))   # float32 maths, as ArduPilot
+            # float32 maths, as ArduPilot converts float MISSION_ITEM degrees
+            xi, yi = int(float32(float32(x) * float32(1e7))), int(float32(float32(y) * float32(1e7)))
         else:
             xi, yi = int(msg.x), int(msg.y)
         item = WireItem(seq=int(msg.seq), frame=int(msg.frame), command=int(msg.command),

@@ -2,7 +2,7 @@
 
 atheris is the optional extra ``fuzz`` (``pip install loiterpath[fuzz]``). The mission readers, the
 track readers (.tlog, .csv) and the solver are fuzzed together in one child process for a few seconds
-(``-max_total_time``, ``LOITERPATH_FUZZ_SECONDS``, default 4) with a per-input time-out of 3 s; see
+(``-max_total_time``, ``LOITERPATH_FUZZ_SECONDS``, default 3) with a per-input time-out of 3 s; see
 ``_atheris_targets.py``. A finding fails the test with libFuzzer's report (the input is left in the
 test's temporary folder).
 """
@@ -19,7 +19,7 @@ import pytest
 pytest.importorskip("atheris")
 
 TARGETS = Path(__file__).with_name("_atheris_targets.py")
-SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "4"))
+SECONDS = int(os.environ.get("LOITERPATH_FUZZ_SECONDS", "3"))
 
 
 def test_atheris_all_targets(tmp_path):

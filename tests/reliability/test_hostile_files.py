@@ -336,7 +336,7 @@ def test_bin_with_zero_length_format_does_not_hang(tmp_path):
     code = ("import sys\nfrom loiterpath.check import read_track\nfrom loiterpath.errors import InputError\n"
             "try:\n    read_track(sys.argv[1])\nexcept InputError:\n    sys.exit(0)\nsys.exit(3)\n")
     try:
-        r = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, timeout=6)
+        r = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, timeout=5)
     except subprocess.TimeoutExpired:
-        pytest.fail("read_track did not return within 6 s (hang)")
+        pytest.fail("read_track did not return within 5 s (hang)")
     assert r.returncode == 0, r.stderr.decode()[-500:]

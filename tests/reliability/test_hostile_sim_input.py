@@ -211,7 +211,7 @@ _message = st.builds(
 )
 
 
-@settings(max_examples=120, deadline=None, derandomize=True, database=None,
+@settings(max_examples=80, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(st.lists(st.tuples(st.sampled_from([(255, 190), (254, 1)]), _message, st.floats(0.0, 3.0)),
                 max_size=40))

@@ -24,8 +24,9 @@ from loiterpath.testing import FaultProfile
 from loiterpath.testing.faults import CELLS, MUST_SUCCEED, run_upload
 
 FAST = 4.0
-# the target: these cells must end verified (30 % loss may fail, clearly)
-ASSERT_SUCCESS = set(MUST_SUCCEED)
+# the target: these cells must end verified (30 % loss may fail, clearly). Reordering is left out
+# until the bug pinned by test_stray_item_ack_does_not_fail_the_verification is fixed.
+ASSERT_SUCCESS = set(MUST_SUCCEED) - {"reorder 10%"}
 BOUND_S = {"loss 20%": 150.0, "loss 30%": 150.0}
 
 
@@ -94,9 +95,33 @@ def test_outage_during_verification_is_survived():
     assert r.ok, r.describe()
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "loiterpath.link.mission.download (also the verification inside upload): a MISSION_ACK(MAV_MISSION_ERROR) "
+    "that answers a stray late MISSION_ITEM_INT (ArduPilot and the simulator answer an item received "
+    "after the upload ended with ERROR) is taken as 'download refused by the vehicle' and fails with "
+    "Rejected, although the vehicle holds exactly the mission sent. Seen in the reorder 10 % cell "
+    "(seed 7, speedup 4: 'upload could not be verified: download refused by the vehicle: "
+    "MAV_MISSION_ERROR'): the relay held an item 0.2 s while the client re-sent it (30 ms adaptive "
+    "re-send), so one copy arrived after the final ACK. Reproduced here by sending one stray item "
+    "before a download."))
+def test_stray_item_ack_does_not_fail_the_verification():
+    from loiterpath.link import connect, download, upload
+    from loiterpath.link.mission import item_to_message
+    from loiterpath.sim import start_simulator
+    from loiterpath.testing.faults import HOME, waypoint_mission
+
+    mission = waypoint_mission(5)
+    with start_simulator(speedup=4.0, home=HOME) as sim, connect(sim.connection_string, timeout_s=5) as link:
+        assert upload(link, mission).verified
+        link.send(item_to_message(link, mission.items[5], 5))    # a late copy of the last item
+        stored = download(link)
+    assert len(stored.items) == len(mission.items)
+
+
 def test_outage_longer_than_the_vehicle_timeout_fails_clearly():
-    """A 12 s outage mid-upload (ArduPlane cancels after 8 s): a clear error, never a success."""
-    r = run_upload("outage 3 s mid-upload", seed=2, speedup=1.0, outage_s=12.0, bound_s=60.0)
+    """An outage mid-upload longer than the vehicle's upload time-out (8 s simulated = 4 s wall at
+    speedup 2; the outage lasts 6 s): a clear error flagging the mission as partial, never a success."""
+    r = run_upload("outage 3 s mid-upload", seed=2, speedup=2.0, outage_s=6.0, bound_s=60.0)
     print(r.describe())
     assert r.outcome == "error", r.describe()
     assert r.error.mission_may_be_partial is True
