@@ -17,7 +17,7 @@ from .path import DubinsPath, Segment
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
-_CHUNK = 65536
+_CHUNK = 16384
 #: Word of each code triple c0*16 + c1*4 + c2 (codes 0 none, 1 L, 2 R, 3 S), after compaction.
 _WORDS = np.array(
     ["".join(fam.CODE_KIND[(i >> sh) & 3] for sh in (4, 2, 0)) for i in range(64)], dtype="<U3"

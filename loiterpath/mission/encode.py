@@ -102,11 +102,16 @@ MIN_LOITER_SWEEP_DEG = 0.5
 #: degrees off the planned heading (a normal prediction error) the L1 loop reports the loiter
 #: captured only after such a short arc's exit heading has passed, and it flies a whole extra
 #: circle (+15 s at 52 m). Measured in the simulator (52 m turns, entered 4-8 deg off): 14-60 deg
-#: first arcs cost the circle, 76 deg ones did not; shorter first arcs are flown as a corner.
-MIN_FIRST_LOITER_SWEEP_DEG = 70.0
+#: first arcs cost the circle, 76 deg ones did not. Shorter first arcs before a straight are flown
+#: as a waypoint corner (where the start line meets the straight's line); that corner costs
+#: transit cross-track as the arc grows (calm air, on-plan start: 2.3 m RMS at 14 deg, 4.1 at 29,
+#: 4.8 at 37, 5.5 at 45, 6.5 at 60 against 1.6-2.8 m as a loiter), hence 30 deg: arcs of 30-70 deg
+#: still risk the extra circle when entered a few degrees off.
+MIN_FIRST_LOITER_SWEEP_DEG = 30.0
 
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
+ROLE_CORNER = "arc-corner"  # a short first arc flown as a waypoint corner
 ROLE_TARGET, ROLE_HOLD, ROLE_RTL = "target-loiter", "hold-loiter", "rtl"
 
 
@@ -238,6 +243,15 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         x1, y1, th1 = poses[i + 1]
         alt = float(alt_at(s_end))
         last = i == len(segs) - 1
+        if i == 0 and seg.kind != "S" and not loiter_kinds[0] and not last and segs[1].kind == "S" \
+                and seg.length / rho > min_sweep:
+            # a short first arc before a straight: a waypoint where the start line and the
+            # straight's line meet (the corner the arc rounds), then the straight's end
+            x0, y0, th0 = poses[0]
+            half = math.tan(0.5 * seg.length / rho) * rho
+            rows.add(ROLE_CORNER, MAV_CMD_NAV_WAYPOINT, x0 + half * math.cos(th0), y0 + half * math.sin(th0),
+                     float(alt_at(0.0)))
+            continue
         if not loiter_kinds[i]:
             # a straight (or an arc too short to be a loiter): a waypoint where it ends, unless a
             # straight follows. It is put on the line ahead, far enough from the previous arc's

@@ -14,7 +14,7 @@ from loiterpath.errors import InputError
 
 
 def test_suffixes():
-    assert set(files.SUFFIXES) == {".waypoints", ".plan", ".geojson", ".kml", ".json"}
+    assert set(files.SUFFIXES) == {".waypoints", ".plan", ".geojson", ".kml", ".json", ".png"}
     assert files.format_of("a/B.GeoJSON") == "geojson"
     assert files.format_of("plan.json") == "plan-json"
 
@@ -117,7 +117,9 @@ def test_killed_write_leaves_old_file(tmp_path, make_plan, suffix):
     try:
         assert reached.wait(120), "child never reached the write"
         tmps = [p for p in tmp_path.iterdir() if p.name != target.name]
-        assert len(tmps) == 1 and tmps[0].stat().st_size > len(old)  # the new data was being written
+        assert len(tmps) == 1 and tmps[0].stat().st_size > 0  # the new data was being written
+        if suffix != ".png":  # a picture of more waypoints is not necessarily a larger file
+            assert tmps[0].stat().st_size > len(old)
         os.kill(child.pid, signal.SIGKILL)
         child.join()
     finally:

@@ -20,7 +20,7 @@ import struct
 import pytest
 
 from loiterpath.errors import OperationError
-from loiterpath.testing import FaultProfile
+from loiterpath.testing import FaultProfile, FaultyRelay
 from loiterpath.testing.faults import CELLS, MUST_SUCCEED, run_upload
 
 FAST = 4.0
@@ -128,8 +128,26 @@ def test_outage_longer_than_the_vehicle_timeout_fails_clearly():
     assert not r.stored_matches            # ArduPilot-like store: truncated/partial, and we were told
 
 
-def test_relay_profile_and_drop_predicate_are_validated():
+def test_relay_profile_validation_and_a_broken_drop_predicate():
+    import socket
+
     with pytest.raises(ValueError, match="loss"):
         FaultProfile(loss=1.5)
     with pytest.raises(ValueError, match="delay_s"):
         FaultProfile(delay_s=-1)
+
+    def broken(datagram, upstream):
+        raise RuntimeError("a buggy test predicate")
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    server.bind(("127.0.0.1", 0))
+    server.settimeout(2.0)
+    client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        with FaultyRelay(server.getsockname(), FaultProfile(), drop=broken) as relay:
+            client.sendto(b"hello", ("127.0.0.1", relay.port))
+            assert server.recvfrom(100)[0] == b"hello"        # forwarded: the relay kept running
+            assert relay.stats.forwarded == 1
+    finally:
+        server.close()
+        client.close()
