@@ -2,11 +2,14 @@
 
 Data goes to a temporary file in the target's folder, is flushed to disk, given the mode the file
 would have had (the old file's, or 0o666 less the umask), and renamed over the target. An
-interrupted write leaves the old file (or no file) in place, never a partial one.
+interrupted write leaves the old file (or no file) in place, never a partial one. On Linux the
+temporary file is anonymous (O_TMPFILE) until the commit, so even a SIGKILL mid-write leaves
+nothing behind; elsewhere a named hidden temporary file is used and removed on failure.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -27,8 +30,12 @@ class AtomicFile:
         folder = self.path.parent if str(self.path.parent) else Path(".")
         if not folder.is_dir():
             raise InputError(f"cannot write {self.path}: folder {folder} does not exist")
+        self._folder = folder
+        self._tmp: str | None = None  # a named temporary file (fallback without O_TMPFILE)
         try:
-            fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
+            fd = _anonymous_file(folder)
+            if fd is None:
+                fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
         except OSError as exc:
             raise InputError(f"cannot write {self.path}: {exc.strerror or exc}") from exc
         self.file: BinaryIO = os.fdopen(fd, "wb")
@@ -45,6 +52,8 @@ class AtomicFile:
             self.file.flush()
             os.fchmod(self.file.fileno(), _mode_for(self.path))
             os.fsync(self.file.fileno())
+            if self._tmp is None:  # give the anonymous file a name, then rename it over the target
+                self._tmp = _link_anonymous(self.file.fileno(), self._folder, self.path.name)
             self.file.close()
             os.replace(self._tmp, self.path)
         except BaseException:
@@ -61,10 +70,11 @@ class AtomicFile:
         try:
             self.file.close()
         finally:
-            try:
-                os.unlink(self._tmp)
-            except OSError:
-                pass
+            if self._tmp is not None:
+                try:
+                    os.unlink(self._tmp)
+                except OSError:
+                    pass
 
     def __enter__(self) -> "AtomicFile":
         return self
@@ -74,6 +84,36 @@ class AtomicFile:
             self.commit()
         else:
             self.abort()
+
+
+def _anonymous_file(folder: Path) -> int | None:
+    """An unnamed file in ``folder`` (Linux O_TMPFILE), or None where that is not supported."""
+    flag = getattr(os, "O_TMPFILE", None)
+    if flag is None or not os.path.isdir("/proc/self/fd"):
+        return None
+    try:
+        return os.open(folder, flag | os.O_WRONLY, 0o600)
+    except OSError as exc:
+        if exc.errno in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT):
+            return None  # the filesystem or kernel has no O_TMPFILE
+        raise
+
+
+def _link_anonymous(fd: int, folder: Path, name: str) -> str:
+    """Give the O_TMPFILE ``fd`` a fresh hidden name in ``folder``; returns that path."""
+    dir_fd = os.open(folder, os.O_RDONLY)
+    try:
+        for _ in range(100):
+            tmp_name = f".{name}.{os.urandom(6).hex()}.tmp"
+            try:
+                # linkat(AT_SYMLINK_FOLLOW) through /proc: CPython only uses linkat with a dir fd
+                os.link(f"/proc/self/fd/{fd}", tmp_name, dst_dir_fd=dir_fd, follow_symlinks=True)
+                return str(folder / tmp_name)
+            except FileExistsError:
+                continue
+        raise FileExistsError(f"no free temporary name for {name} in {folder}")
+    finally:
+        os.close(dir_fd)
 
 
 def _mode_for(target: Path) -> int:

@@ -10,23 +10,50 @@
 3. watches the aircraft for ``state_window_s``: position, ground velocity, course rate (turn rate,
    least-squares fit) and the vehicle clock's rate against the wall clock (a simulator may run
    faster than real time);
-4. **predicts the pose at the moment the new mission becomes active** and plans from it (below);
+4. plans a draft and times the link with it (``calibration``, below), then **predicts the pose at
+   the moment the new mission becomes active** and plans from it (below);
 5. uploads, verifies by download, makes item 1 (ArduPilot; 0 on PX4) current and switches to AUTO;
 6. follows MISSION_CURRENT and the position until the loiter is captured (on the flown circle
    within max(8 %, 5 m), course within 20 deg of the tangent in the planned direction, held for 5 s
-   of vehicle time) or a timeout, and by default on for the planned turns, recording a .tlog;
+   of vehicle time) or a timeout; with ``until="turns"`` (the default) it then follows
+   MISSION_ITEM_REACHED / MISSION_CURRENT until the target ``NAV_LOITER_TURNS`` is completed (the
+   vehicle moves on to the next item) and the aircraft has swept the planned turns about the sensor
+   since the capture (30 deg margin; what the checker counts), bounded only by a safety limit of
+   1.3 x the plan's wind-aware lap time (``Plan.extra["loiter_turn_time_s"]``) per turn + 15 s;
+   all the while recording a .tlog;
 7. hands the track to :func:`loiterpath.check.check_track` when that package is present.
 
 Latency model (wall seconds, every term measured on this link). An upload of ``n`` items is
-``n + 1`` request/item round trips plus the ACK, its verifying download ``n + 2`` round trips, and
-the switch two command round trips (set current item, set mode), so counted from the newest
-telemetry sample the new mission becomes active after::
+``n + 1`` request/item exchanges plus the ACK, its verifying download (which precedes the switch)
+``n + 2``, and the vehicle acts on the switch after the set-current round trip and half the mode
+command's (half the set-current round trip when it is already in AUTO), so counted from the
+newest telemetry sample the new mission becomes active after::
 
-    T = t_since_sample + t_plan + (2 n + 3) * rtt_mis + 2 * rtt_cmd
+    T = t_since_sample + t_plan + (2 n + 3) * e_mis + 1.5 * rtt_cmd     (0.5 * rtt_cmd in AUTO)
 
 ``t_plan`` is the measured time of a planning pass (a warm one), ``n`` the item count of a draft
-plan. The caller may pass ``latency_s`` instead (e.g. the previous run's measured
-``FlyResult.actual_latency_s``). The vehicle-time horizon is ``T * clock_rate`` plus
+plan, ``rtt_cmd`` the median COMMAND_LONG round trip. ``e_mis`` is the *effective* wall time per
+mission exchange, and a bare round trip underestimates it: each exchange also costs the GCS its
+processing of the MISSION_REQUEST (matching, encoding, the telemetry, .tlog and listener work for
+everything received in between), the vehicle its storing of the item, and both sides their
+scheduling (on the embedded simulator the physics thread shares the interpreter and now and then
+holds it for a few ms; a loaded machine adds more). The MISSION_REQUEST_LIST probes of step 1 (their
+median is a bare round trip) were 3-4 x too short against real uploads there, so the prediction was
+consistently low. ``calibration`` therefore times the real operation before the real upload:
+
+* ``"upload"``: upload + verify the draft plan itself, ``e_mis = t / (2 n_draft + 3)`` (it also warms
+  both ends' code paths, so the real upload is steadier); the real plan replaces it a moment later;
+* ``"download"``: a timed download of the vehicle's current mission, ``e_mis = max(probe,
+  t / (items + 1))``: no side effect, but item storing on the vehicle is not in it;
+* ``"probe"``: the probes alone (the old model);
+* ``"auto"`` (default): ``"upload"`` unless the vehicle is in AUTO (where a stored mission is what it
+  flies), then ``"download"``.
+
+What stays out of the model is jitter: a single upload's scheduling stalls (a few ms each on a
+loaded machine) are random and not predictable from the calibration; the lead below absorbs them.
+The caller may pass ``latency_s`` instead (e.g. the previous run's measured
+``FlyResult.actual_latency_s``); then nothing is calibrated. The vehicle-time horizon is
+``T * clock_rate`` plus
 ``lead_m / groundspeed`` (default 15 m): the plan deliberately starts that far ahead so that
 latency jitter leaves the aircraft just before the path's start, never past it (a path whose first
 arc begins behind the aircraft can be flown as a full extra circle). The pose is dead-reckoned
@@ -40,7 +67,9 @@ the mode command's round trip; ``FlyResult`` reports it and the model's error at
 
 Caveat: on ArduPilot, ``MISSION_COUNT`` truncates the stored mission at once; a vehicle flying
 the old mission in AUTO keeps its current target during the (sub-second) upload, but a failed
-upload leaves a partial mission (reported as such).
+upload leaves a partial mission (reported as such). With ``calibration="upload"`` the vehicle
+holds the (verified) draft between the two uploads; a failure then leaves the draft or a partial
+mission, never switched to.
 """
 
 from __future__ import annotations
@@ -64,6 +93,8 @@ CAPTURE_RADIUS_MIN_M = 5.0
 CAPTURE_HEADING_DEG = 20.0
 CAPTURE_HOLD_S = 5.0
 LOITER_COMMANDS = (17, 18, 19)
+#: with ``until="turns"``, angle (deg) swept about the sensor beyond the planned turns before stopping
+SWEEP_MARGIN_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -106,6 +137,10 @@ class LatencyEstimate:
     switch_s: float
     total_s: float
     source: str  # "measured" or "given"
+    #: how ``rtt_s`` (wall s per mission exchange) was measured: "upload" (a timed calibration upload
+    #: of the draft), "download" (a timed read of the vehicle's mission), "probe" (MISSION_REQUEST_LIST
+    #: round trips only), "given"
+    calibration: str = "probe"
 
 
 @dataclass(frozen=True)
@@ -164,13 +199,21 @@ def predict_pose(lat_deg: float, lon_deg: float, alt_rel_m: float, course_deg: f
 
 
 def estimate_latency(rtt_mission_s: float, rtt_command_s: float, items: int, plan_s: float,
-                     since_sample_s: float) -> LatencyEstimate:
-    """The module's model: ``since + plan + (2 n + 3) rtt_mission + 2 rtt_command`` (wall seconds)."""
+                     since_sample_s: float, *, already_auto: bool = False,
+                     calibration: str = "probe") -> LatencyEstimate:
+    """The module's model (wall seconds)::
+
+        since + plan + (2 n + 3) rtt_mission + (1.5 | 0.5) rtt_command
+
+    ``rtt_mission`` is the measured wall time per mission exchange (GCS processing included);
+    the switch is the set-current round trip plus half the mode command's (the vehicle acts about
+    half way through it), or half the set-current round trip when the vehicle is already in AUTO.
+    """
     transfer = (2 * items + 3) * rtt_mission_s
-    switch = 2 * rtt_command_s
+    switch = (0.5 if already_auto else 1.5) * rtt_command_s
     return LatencyEstimate(rtt_s=rtt_mission_s, items=items, plan_s=plan_s, transfer_s=transfer,
                            switch_s=switch, total_s=since_sample_s + plan_s + transfer + switch,
-                           source="measured")
+                           source="measured", calibration=calibration)
 
 
 def _wrap180(a: float) -> float:
@@ -223,6 +266,43 @@ def on_circle(sample, sensor_lat: float, sensor_lon: float, radius_m: float, dir
     return abs(_wrap180(sample.course_deg - tangent)) <= CAPTURE_HEADING_DEG
 
 
+def loiter_lap_time_s(plan) -> float:
+    """Vehicle seconds for one turn of the plan's circle in its wind.
+
+    The planner's ``extra["loiter_turn_time_s"]`` when present, else the ground speed integrated
+    around the circle: along the tangent t the ground speed is ``w.t + sqrt(V^2 - (w x t)^2)``.
+    """
+    extra = plan.extra if isinstance(plan.extra, dict) else {}
+    t = extra.get("loiter_turn_time_s")
+    if isinstance(t, (int, float)) and math.isfinite(t) and t > 0:
+        return float(t)
+    v = extra.get("true_airspeed_ms") or plan.airspeed_ms or plan.groundspeed_ms
+    we, wn = (float(c) for c in (plan.wind_ms or (0.0, 0.0)))
+    r = plan.circle_radius_m
+    steps = 360
+    total = 0.0
+    for k in range(steps):
+        psi = 2 * math.pi * (k + 0.5) / steps  # compass course along the tangent
+        te, tn = math.sin(psi), math.cos(psi)
+        along = we * te + wn * tn
+        cross = we * tn - wn * te
+        gs = along + math.sqrt(max(v * v - cross * cross, 0.0))
+        total += (2 * math.pi * r / steps) / max(gs, 1.0)
+    return total
+
+
+def _hold_follows(mission, loiter_seq: int) -> bool:
+    """True when the next navigation item after the target loiter is a loiter at the same centre."""
+    items = mission.items
+    for it in items[loiter_seq + 1:]:
+        if it.command in LOITER_COMMANDS:
+            _, _, d = WGS84.inv(items[loiter_seq].lon_deg, items[loiter_seq].lat_deg, it.lon_deg, it.lat_deg)
+            return d <= 2.0
+        if it.command < 100:  # another navigation command (waypoint, RTL, land, ...); DO/CONDITION are >= 112
+            return False
+    return False
+
+
 # ----------------------------------------------------------------------------- the flow
 def _timed(fn, *args, **kwargs) -> tuple[Any, float]:
     t0 = time.monotonic()
@@ -255,23 +335,29 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                   check: bool = True, until: str = "turns", capture_timeout_s: Optional[float] = None,
                   latency_s: Optional[float] = None, max_replans: int = 1, replan_m: Optional[float] = None,
                   state_window_s: float = 1.0, telemetry_hz: float = 10.0, lead_m: float = 15.0,
-                  upload_timeout_s: float = 1.5, retries: int = 5, plan_options: Optional[dict] = None) -> FlyResult:
+                  upload_timeout_s: float = 1.5, retries: int = 5, plan_options: Optional[dict] = None,
+                  calibration: str = "auto") -> FlyResult:
     """Plan from the predicted pose, upload + verify, start, follow until captured; see the module doc.
 
     ``until``: ``"capture"`` stops following once the loiter is captured; ``"turns"`` (default)
     keeps recording for the planned turns (so the checker can count them). ``capture_timeout_s``:
     vehicle seconds to wait for the capture after the switch (default
     ``max(60, 3 * plan.expected_time_s)``). ``latency_s``: use this (wall s, e.g. the previous run's
-    ``actual_latency_s``) instead of the measured model. ``record_tlog``: path of the .tlog to write.
+    ``actual_latency_s``) instead of the measured model. ``calibration``: how the mission exchange
+    time is measured (module doc): ``"auto"`` (a calibration upload of the draft unless the vehicle
+    is in AUTO, then a timed download), ``"upload"``, ``"download"`` or ``"probe"``.
+    ``record_tlog``: path of the .tlog to write.
     Raises :class:`~loiterpath.link.LinkError` (upload/verify/switch failures, with
     ``mission_may_be_partial``), :class:`InputError` for bad arguments.
     """
     from .link import mission as lmission
     from .link.telemetry import TelemetryState, TlogRecorder
-    from .link.vehicle import read_flight_params, request_message_interval, set_mode
+    from .link.vehicle import mode_number, read_flight_params, request_message_interval, set_mode
 
     if until not in ("capture", "turns"):
         raise InputError(f"until must be 'capture' or 'turns', got {until!r}")
+    if calibration not in ("auto", "upload", "download", "probe"):
+        raise InputError(f"calibration must be 'auto', 'upload', 'download' or 'probe', got {calibration!r}")
     from .mission import make_plan
 
     notes: list[str] = []
@@ -281,10 +367,13 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
     if link.last_heartbeat is not None:
         tracker.update(link.last_heartbeat)
     fresh: list = []
+    reached: list = []  # MISSION_ITEM_REACHED seqs
 
     def keep(msg) -> None:
         if msg.get_srcSystem() != link.target_system:
             return
+        if msg.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(int(msg.seq))
         s = tracker.update(msg)
         if s is not None:
             positions.append(msg)
@@ -377,6 +466,29 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         (_, draft), _ = _timed(plan_from, state, 0.0)  # warms the planner's caches
         # a second pass from another pose (no cache hit) measures planning time and the item count
         (_, draft), t_plan = _timed(plan_from, state, 0.5 / max(state.clock_rate, 1e-3))
+        try:
+            in_auto = link.custom_mode is not None and link.custom_mode == mode_number(link, "AUTO")[0]
+        except (InputError, OperationError):
+            in_auto = False
+        how = "probe" if latency_s is not None else calibration
+        if how == "auto":
+            how = "download" if in_auto else "upload"
+        if how == "upload":
+            # time the very operation the switch waits for: upload + verify of the draft (the vehicle
+            # is not in AUTO, so it does not fly the stored mission; the real plan replaces it)
+            report_progress(1, 5, "timing the link (calibration upload of a draft plan)")
+            t0 = time.monotonic()
+            lmission.upload(link, draft.mission, timeout_s=upload_timeout_s, retries=retries)
+            rtt_mis = (time.monotonic() - t0) / (2 * len(draft.mission.items) + 3)
+        elif how == "download":
+            t0 = time.monotonic()
+            try:
+                current = lmission.download(link, timeout_s=upload_timeout_s, retries=retries)
+            except OperationError as exc:
+                notes.append(f"calibration download failed ({exc}): upload latency modelled from probes")
+                how = "probe"
+            else:
+                rtt_mis = max(rtt_mis, (time.monotonic() - t0) / (len(current.items) + 1))
         replans = 0
         while True:
             for _ in range(100000):  # read what is queued so the state is the newest one
@@ -389,9 +501,10 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
             n = len(draft.mission.items)
             if latency_s is not None:
                 latency = LatencyEstimate(rtt_mis, n, t_plan, float(latency_s), 0.0,
-                                          float(latency_s) + since, "given")
+                                          float(latency_s) + since, "given", "given")
             else:
-                latency = estimate_latency(rtt_mis, rtt_cmd, n, t_plan, since)
+                latency = estimate_latency(rtt_mis, rtt_cmd, n, t_plan, since,
+                                           already_auto=in_auto, calibration=how)
             (predicted, plan), t_plan = _timed(plan_from, state, latency.total_s)
             t_upload0 = time.monotonic()
             report_progress(2, 5, "uploading and verifying")
@@ -412,6 +525,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 continue
             break
         report_progress(3, 5, "switching to the new mission")
+        reached.clear()  # from here on, items of the new mission
         t_cur = time.monotonic()
         lmission.set_current(link, 1 if plan.mission.has_home else 0)
         change = set_mode(link, "AUTO")
@@ -437,11 +551,22 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         report_progress(4, 5, "flying to the sensor")
         loiter_seq = loiter_item_index(plan.mission, sensor_lat, sensor_lon)
         timeout_v = capture_timeout_s if capture_timeout_s is not None else max(60.0, 3.0 * plan.expected_time_s)
-        turns_v = (float(turns) * 2 * math.pi * plan.circle_radius_m / max(plan.groundspeed_ms, 1.0) * 1.1
-                   if until == "turns" else 0.0)
+        # until="turns": follow until the vehicle has completed the target LOITER_TURNS (MISSION_ITEM_REACHED
+        # of it, or MISSION_CURRENT past it) and the aircraft has swept the planned turns about the sensor
+        # since the capture (what the checker counts; 1 turn when turns is 0); the wind-aware lap time
+        # only bounds the wait
+        lap_v = loiter_lap_time_s(plan)
+        sweep_turns = float(turns) if float(turns) > 0 else 1.0
+        sweep_goal = sweep_turns * 360.0 + SWEEP_MARGIN_DEG
+        turns_v = (sweep_turns * lap_v * 1.3 + CAPTURE_HOLD_S + 10.0) if until == "turns" else 0.0
+        hold_after = _hold_follows(plan.mission, loiter_seq)
         captured = False
         capture_t = None
         held_since = None
+        sweep = 0.0
+        last_az = None
+        item_done = False
+        cw = plan.direction == "cw"
         t_follow = time.monotonic()
         wall_limit = (timeout_v + turns_v) / max(state.clock_rate, 1e-3) + 10.0
         last_seen = time.monotonic()
@@ -455,9 +580,19 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 raise LinkLost("lost link: no position from the vehicle for 10 s while it flies the new mission "
                                "(the mission itself was uploaded and verified)")
             done = False
+            if not item_done and any(r >= loiter_seq for r in reached):
+                item_done = True
             for s in batch:
+                if s.mission_seq is not None and s.mission_seq > loiter_seq:
+                    item_done = True
+                if held_since is not None:
+                    az = WGS84.inv(sensor_lon, sensor_lat, s.lon_deg, s.lat_deg)[0]
+                    if last_az is not None:
+                        sweep += _wrap180(az - last_az) * (1.0 if cw else -1.0)
+                    last_az = az
                 if captured:
-                    if s.time_s - (start_vehicle + capture_t) >= turns_v:
+                    if ((item_done and (sweep >= sweep_goal or not hold_after))
+                            or s.time_s - (start_vehicle + capture_t) >= turns_v):
                         done = True
                     continue
                 if s.time_s - start_vehicle > timeout_v:
@@ -468,7 +603,10 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                     progress(min(max(seq, 0), loiter_seq), loiter_seq, f"flying item {max(seq, 0)}")
                 if seq >= loiter_seq and on_circle(s, sensor_lat, sensor_lon, plan.circle_radius_m,
                                                    plan.direction):
-                    held_since = s.time_s if held_since is None else held_since
+                    if held_since is None:
+                        held_since = s.time_s
+                        sweep = 0.0
+                        last_az = WGS84.inv(sensor_lon, sensor_lat, s.lon_deg, s.lat_deg)[0]
                     if s.time_s - held_since >= CAPTURE_HOLD_S:
                         captured = True
                         capture_t = held_since - start_vehicle
@@ -477,10 +615,15 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                             break
                 else:
                     held_since = None
+                    last_az = None
             if done:
                 break
         if not captured:
             notes.append(f"loiter not captured within {timeout_v:.0f} s of vehicle time")
+        elif until == "turns" and not (item_done and (sweep >= sweep_goal or not hold_after)):
+            notes.append(f"stopped following after {turns_v:.0f} s of vehicle time from the capture: "
+                         f"{sweep / 360.0:.2f} turns flown, the loiter item "
+                         f"{'completed' if item_done else 'not reported complete'}")
         flight_wall = time.monotonic() - t_follow
     finally:
         link.remove_listener(keep)

@@ -9,9 +9,7 @@ import math
 
 import numpy as np
 
-from ..dubins.path import DubinsPath
-
-TWO_PI = 2.0 * math.pi
+from ..dubins.path import TWO_PI, DubinsPath, tangent_heading  # noqa: F401  (tangent_heading: part of this module)
 
 
 #: Length (m) of the lead-in: the start pose's tangent extended backwards, counted as on the path.
@@ -83,11 +81,6 @@ def _arc_end(cx: float, cy: float, a0: float, k: float, sweep: float, rho: float
 def polar(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance (m) from the circle centre (0, 0) and bearing (rad, math convention) of each point."""
     return np.hypot(x, y), np.arctan2(y, x)
-
-
-def tangent_heading(bearing: np.ndarray, direction: str) -> np.ndarray:
-    """Math heading (rad) of the circle's tangent at ``bearing`` when circulating in ``direction``."""
-    return bearing + (math.pi / 2.0 if direction == "ccw" else -math.pi / 2.0)
 
 
 def wrap_pi(a: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ CSV columns (a header line is required; extra columns are ignored, order is free
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -29,6 +30,7 @@ import numpy as np
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import InputError
 from ..geo import LocalFrame
+from ._dataflash import read_dataflash
 
 CSV_COLUMNS = ("t_s", "lat", "lon", "alt_m")
 CSV_OPTIONAL_COLUMNS = ("heading_deg", "groundspeed_ms", "alt_amsl_m")
@@ -268,33 +270,47 @@ class _Recorder:
 def _read_tlog(path: Path) -> FlightLog:
     from pymavlink import mavutil
 
-    try:
-        conn = mavutil.mavlink_connection(str(path), notimestamps=False, robust_parsing=True)
-    except Exception as exc:  # noqa: BLE001 - pymavlink raises plain exceptions
-        raise InputError(f"{path}: cannot open as a MAVLink telemetry log: {exc}") from exc
+    # pymavlink may print about bad data: keep it off the terminal (reported in the notes instead)
+    chatter = io.StringIO()
     rec = _Recorder()
     n = 0
-    try:
-        while True:
-            try:
-                msg = conn.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "MISSION_ITEM"],
-                                      blocking=False)
-            except Exception as exc:  # noqa: BLE001
-                raise InputError(f"{path}: unreadable MAVLink data after {n} messages: {exc}") from exc
-            if msg is None:
-                break
-            if msg.get_type() == "BAD_DATA":
-                continue
-            n += 1
-            rec.add(msg)
-    finally:
+    # every message returned consumes at least one byte: more calls than bytes means no progress
+    max_calls = path.stat().st_size + 16
+    with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
         try:
-            conn.close()
-        except Exception:  # noqa: BLE001
-            pass
+            conn = mavutil.mavlink_connection(str(path), notimestamps=False, robust_parsing=True)
+        except Exception as exc:  # noqa: BLE001 - pymavlink raises plain exceptions
+            raise InputError(f"{path}: cannot open as a MAVLink telemetry log: {exc}") from exc
+        try:
+            for _ in range(max_calls):
+                try:
+                    msg = conn.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "MISSION_ITEM"],
+                                          blocking=False)
+                except Exception as exc:  # noqa: BLE001
+                    raise InputError(f"{path}: unreadable MAVLink data after {n} messages: {exc}") from exc
+                if msg is None:
+                    break
+                if msg.get_type() == "BAD_DATA":
+                    continue
+                n += 1
+                rec.add(msg)
+            else:
+                raise InputError(f"{path}: the MAVLink parser made no progress (over {max_calls} messages "
+                                 f"from {max_calls - 16} bytes); cannot read this .tlog")
+        finally:
+            try:
+                conn.close()
+            except Exception:  # noqa: BLE001
+                pass
+    said = [line.strip() for line in chatter.getvalue().splitlines() if line.strip()]
     if not rec.rows:
-        raise InputError(f"{path}: no GLOBAL_POSITION_INT messages in this .tlog (is it a MAVLink telemetry log?)")
+        raise InputError(f"{path}: no GLOBAL_POSITION_INT messages in this .tlog (is it a MAVLink telemetry log?)"
+                         + (f"; pymavlink said: {said[0][:200]}" if said else ""))
     track = rec.track(str(path))
+    if said:
+        track = Track(track.t_s, track.lat, track.lon, track.alt_m, track.heading_deg, track.groundspeed_ms,
+                      track.alt_amsl_m, track.source,
+                      track.notes + (f"pymavlink reported {len(said)} line(s) while reading, first: {said[0][:200]}",))
     src = max(rec.rows, key=lambda k: len(rec.rows[k]))
     first = rec.rows[src][0]
     # map receive time onto the track clock for the mission items
@@ -303,8 +319,6 @@ def _read_tlog(path: Path) -> FlightLog:
 
 
 def _read_bin(path: Path) -> FlightLog:
-    from pymavlink import DFReader
-
     try:
         with open(path, "rb") as fh:
             head = fh.read(3)
@@ -312,41 +326,43 @@ def _read_bin(path: Path) -> FlightLog:
         raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from exc
     if len(head) < 3 or head[0] != 0xA3 or head[1] != 0x95:
         raise InputError(f"{path}: not an ArduPilot DataFlash .bin log (no 0xA3 0x95 message header at the start)")
-    try:
-        log = DFReader.DFReader_binary(str(path), zero_time_base=False)
-    except Exception as exc:  # noqa: BLE001
-        raise InputError(f"{path}: cannot parse as a DataFlash log: {exc}") from exc
+    # our own bounded, silent DataFlash scan (pymavlink's DFReader can loop for ever on a bad FMT and prints)
+    df = read_dataflash(path, ("POS", "GPS", "CMD"))
     pos: list[tuple[float, ...]] = []
     gps: list[tuple[float, ...]] = []
     cmds: list[tuple[float, ...]] = []
-    try:
-        while True:
+    dropped = 0
+    nan = float("nan")
+    for mt, out, cols in (("POS", pos, ("TimeUS", "Lat", "Lng", "RelHomeAlt?", "Alt")),
+                          ("GPS", gps, ("TimeUS", "Lat", "Lng", "Alt", "Spd?", "GCrs?", "Status?")),
+                          ("CMD", cmds, ("TimeUS", "CNum", "CId", "Lat", "Lng", "Alt", "Prm1", "Prm3"))):
+        recs = df.records[mt]
+        if not recs:
+            continue
+        missing = [c for c in cols if not c.endswith("?") and c not in recs[0]]
+        if missing:
+            raise InputError(f"{path}: {mt} record lacks field(s) {', '.join(missing)} "
+                             f"(has {','.join(recs[0]) or 'none'})")
+        for r in recs:
             try:
-                m = log.recv_match(type=["POS", "GPS", "CMD"])
-            except Exception as exc:  # noqa: BLE001
-                raise InputError(f"{path}: corrupt DataFlash record after {len(pos) + len(gps)} positions: {exc}") from exc
-            if m is None:
-                break
-            mt = m.get_type()
-            try:
-                if mt == "POS":
-                    rel = getattr(m, "RelHomeAlt", None)
-                    pos.append((m.TimeUS * 1e-6, m.Lat, m.Lng, float("nan") if rel is None else rel, m.Alt))
-                elif mt == "GPS":
-                    if getattr(m, "Status", 3) < 3:  # no 3D fix
-                        continue
-                    gps.append((m.TimeUS * 1e-6, m.Lat, m.Lng, m.Alt, getattr(m, "Spd", float("nan")),
-                                getattr(m, "GCrs", float("nan"))))
-                elif mt == "CMD":
-                    cmds.append((m.TimeUS * 1e-6, m.CNum, m.CId, m.Lat, m.Lng, m.Alt, m.Prm1, m.Prm3))
-            except AttributeError as exc:
-                raise InputError(f"{path}: {mt} record lacks a field: {exc}") from exc
-    finally:
-        try:
-            log.close()
-        except Exception:  # noqa: BLE001
-            pass
-    notes: list[str] = []
+                row = tuple(float(r.get(c[:-1], nan)) if c.endswith("?") else float(r[c]) for c in cols)
+            except KeyError as exc:  # a later FMT redefined the message without that field
+                raise InputError(f"{path}: {mt} record lacks field {exc}") from None
+            except (TypeError, ValueError, OverflowError):
+                raise InputError(f"{path}: {mt} record has a non-numeric field ({r!r:.200})") from None
+            if not all(math.isfinite(v) for v in row[:3]):  # time and position (CMD: time, seq, command)
+                dropped += 1
+                continue
+            row = (row[0] * 1e-6,) + row[1:]
+            if mt == "GPS":
+                status = row[6]
+                row = row[:6]
+                if math.isfinite(status) and status < 3:  # no 3D fix
+                    continue
+            out.append(row)
+    notes: list[str] = list(df.notes)
+    if dropped:
+        notes.append(f"dropped {dropped} POS/GPS/CMD record(s) with a non-finite time, position or number")
     if pos:
         a = np.asarray(pos, dtype=float)
         rel = a[:, 3]
@@ -395,6 +411,8 @@ def _read_csv(path: Path) -> FlightLog:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise InputError(f"{path}: empty CSV file (expected a header line {','.join(CSV_COLUMNS)})") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: line 1: not readable as CSV ({exc})") from None
     missing = [c for c in CSV_COLUMNS if c not in header]
     if missing:
         raise InputError(f"{path}: CSV header lacks column(s) {', '.join(missing)} "
@@ -402,13 +420,20 @@ def _read_csv(path: Path) -> FlightLog:
     want = list(CSV_COLUMNS) + [c for c in CSV_OPTIONAL_COLUMNS if c in header]
     idx = [header.index(c) for c in want]
     rows = []
-    for lineno, row in enumerate(reader, start=2):
+    rows_in = enumerate(reader, start=2)
+    while True:
+        try:
+            lineno, row = next(rows_in)
+        except StopIteration:
+            break
+        except csv.Error as exc:
+            raise InputError(f"{path}: line {reader.line_num}: not readable as CSV ({exc})") from None
         if not row or all(not c.strip() for c in row):
             continue
         try:
             rows.append([float(row[i]) if row[i].strip() != "" else float("nan") for i in idx])
         except (ValueError, IndexError):
-            raise InputError(f"{path}: line {lineno}: expected numbers in columns {','.join(want)}, got {row!r}") from None
+            raise InputError(f"{path}: line {lineno}: expected numbers in columns {','.join(want)}, got {row!r:.300}") from None
     if not rows:
         raise InputError(f"{path}: CSV has a header but no samples")
     a = np.asarray(rows, dtype=float)

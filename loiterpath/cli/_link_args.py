@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import os
-from typing import Optional
+from contextlib import contextmanager
+from typing import Iterator, Optional
 
 from ..errors import InputError, OperationError
 
@@ -36,6 +37,28 @@ def open_link(args, progress=None):
         raise InputError(f"--timeout must be > 0 s, got {args.timeout:g}")
     return connect(args.connect, timeout_s=args.timeout, signing_key=signing_key(args), baud=args.baud,
                    progress=progress)
+
+
+@contextmanager
+def vehicle_session(args, bar, *, mission_touched: bool, link_progress=None) -> Iterator:
+    """The open link for the ``with`` block. A :class:`~loiterpath.link.LinkError` while connecting
+    becomes :func:`failure` (mission untouched), one inside the block :func:`failure` with
+    ``mission_touched``; on leaving, ``bar`` is closed, then the link."""
+    from ..link import LinkError
+
+    try:
+        link = open_link(args, progress=link_progress)
+    except LinkError as exc:
+        raise failure(exc, mission_touched=False) from exc
+    try:
+        try:
+            yield link
+        except LinkError as exc:
+            raise failure(exc, mission_touched=mission_touched) from exc
+        finally:
+            bar.close()
+    finally:
+        link.close()
 
 
 def failure(exc: Exception, *, mission_touched: bool) -> OperationError:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..progress import TerminalProgress
-from ._link_args import add_link_arguments, failure, open_link
+from ._link_args import add_link_arguments, vehicle_session
 
 
 def register(subparsers) -> None:
@@ -20,25 +20,14 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from ..errors import InputError
     from ..files import check_output_path, format_of, write
-    from ..link import LinkError, download
+    from ..link import download
 
     check_output_path(args.output)
     if format_of(args.output) not in ("waypoints", "qgc-plan"):
         raise InputError(f"{args.output}: a downloaded mission is written as .waypoints or .plan")
     bar = TerminalProgress(quiet=args.quiet)
-    try:
-        link = open_link(args)
-    except LinkError as exc:
-        raise failure(exc, mission_touched=False) from exc
-    try:
-        try:
-            mission = download(link, progress=bar)
-        except LinkError as exc:
-            raise failure(exc, mission_touched=False) from exc
-        finally:
-            bar.close()
-    finally:
-        link.close()
+    with vehicle_session(args, bar, mission_touched=False) as link:
+        mission = download(link, progress=bar)
     path = write(mission, args.output)
     n = len(mission.nav_items)
     print(f"downloaded {len(mission.items)} item(s) ({n} after home)" if mission.has_home

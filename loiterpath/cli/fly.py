@@ -8,7 +8,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..progress import TerminalProgress
 from ._args import comma_floats, lat_lon
-from ._link_args import add_link_arguments, failure, open_link
+from ._link_args import add_link_arguments, vehicle_session
 
 
 def register(subparsers) -> None:
@@ -39,6 +39,10 @@ def register(subparsers) -> None:
                    help="vehicle seconds to wait for the capture (default max(60, 3 x planned time))")
     p.add_argument("--latency", type=float, default=None, metavar="S",
                    help="use this upload+switch latency (s, e.g. a previous run's) instead of measuring")
+    p.add_argument("--calibration", choices=("auto", "upload", "download", "probe"), default="auto",
+                   help="how the upload time is measured before the real upload: a calibration upload of a "
+                        "draft plan, a timed download of the vehicle's mission, round-trip probes only, or "
+                        "auto (upload unless the vehicle is in AUTO, then download; the default)")
     p.add_argument("--no-check", action="store_true", help="do not run the track checker")
     p.set_defaults(func=run)
 
@@ -46,7 +50,6 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from .. import files
     from ..fly import fly_to_sensor
-    from ..link import LinkError
 
     lat, lon = lat_lon(args.sensor, "--sensor")
     for name in ("radius", "alt", "turns"):
@@ -68,23 +71,13 @@ def run(args) -> int:
             raise InputError(f"--out {out}: exists and is not a folder")
         out.mkdir(parents=True, exist_ok=True)
     bar = TerminalProgress(quiet=args.quiet)
-    try:
-        link = open_link(args)
-    except LinkError as exc:
-        raise failure(exc, mission_touched=False) from exc
-    try:
-        try:
-            res = fly_to_sensor(
-                link, sensor_lat=lat, sensor_lon=lon, radius_m=args.radius, loiter_alt_m=args.alt,
-                direction=args.direction, turns=args.turns, turn_radius_m=args.turn_radius, wind_ms=wind,
-                progress=bar, record_tlog=(out / "track.tlog") if out else None, check=not args.no_check,
-                until=args.until, capture_timeout_s=args.capture_timeout, latency_s=args.latency)
-        except LinkError as exc:
-            raise failure(exc, mission_touched=True) from exc
-        finally:
-            bar.close()
-    finally:
-        link.close()
+    with vehicle_session(args, bar, mission_touched=True) as link:
+        res = fly_to_sensor(
+            link, sensor_lat=lat, sensor_lon=lon, radius_m=args.radius, loiter_alt_m=args.alt,
+            direction=args.direction, turns=args.turns, turn_radius_m=args.turn_radius, wind_ms=wind,
+            progress=bar, record_tlog=(out / "track.tlog") if out else None, check=not args.no_check,
+            until=args.until, capture_timeout_s=args.capture_timeout, latency_s=args.latency,
+            calibration=args.calibration)
     written = []
     if out is not None:
         for name in ("plan.json", "mission.waypoints", "mission.plan"):
@@ -98,7 +91,8 @@ def run(args) -> int:
           f"R {plan.circle_radius_m:.1f} m (commanded {plan.commanded_radius_m:g} m), "
           f"{len(plan.mission.items)} items, expected {plan.expected_time_s:.0f} s")
     err = f", start {res.prediction_error_m:.1f} m from the prediction" if res.prediction_error_m is not None else ""
-    print(f"latency: predicted {res.latency.total_s:.3f} s ({res.latency.source}), actual "
+    how = res.latency.source if res.latency.source == "given" else f"{res.latency.source}, {res.latency.calibration}"
+    print(f"latency: predicted {res.latency.total_s:.3f} s ({how}), actual "
           f"{res.actual_latency_s:.3f} s{err}; upload {up.upload_s:.2f} s + verify {up.verify_s:.2f} s (verified)")
     if res.captured:
         print(f"loiter captured {res.capture_vehicle_s:.1f} s after the mission started")

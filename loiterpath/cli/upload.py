@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import OperationError
 from ..progress import TerminalProgress
-from ._link_args import add_link_arguments, failure, open_link
+from ._link_args import add_link_arguments, vehicle_session
 
 
 def register(subparsers) -> None:
@@ -21,25 +21,14 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..files import read_mission
-    from ..link import LinkError, upload
+    from ..link import upload
 
     read_mission(args.file)  # bad file: exit 2 before touching the vehicle
     bar = TerminalProgress(quiet=args.quiet)
-    try:
-        link = open_link(args, progress=None)
-    except LinkError as exc:
-        raise failure(exc, mission_touched=False) from exc
-    try:
+    with vehicle_session(args, bar, mission_touched=True) as link:
         conv = "ardupilot" if link.autopilot == "ardupilot" else "px4"
         mission = read_mission(args.file, autopilot=conv)
-        try:
-            res = upload(link, mission, retries=args.retries, progress=bar)
-        except LinkError as exc:
-            raise failure(exc, mission_touched=True) from exc
-        finally:
-            bar.close()
-    finally:
-        link.close()
+        res = upload(link, mission, retries=args.retries, progress=bar)
     if not res.verified:  # upload() verifies; never report success otherwise
         raise OperationError("upload finished but was not verified by download")
     print(f"uploaded {res.count} item(s) to system {link.target_system} ({link.autopilot}) and verified by "

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 TWO_PI = 2.0 * math.pi
+_atan2 = math.atan2
 INF = math.inf
 SQRT3 = math.sqrt(3.0)
 #: Turn angles (rad) closer to 0 or 2*pi than ARC_SNAP + 2 tol / rho are taken as 0 (a rounded
@@ -128,8 +129,11 @@ def full_rows(cand, n):
 def arc_angle(ops, s, ax, ay, bx, by, snap):
     """Turn angle in [0, 2*pi) from heading vector a to heading vector b turning ``s``; results
     within ``snap`` (rad) of 0 or 2*pi are snapped to 0."""
-    if ops.scalar:
-        return ops.wrap(ops.atan2(s * (ax * by - ay * bx), ax * bx + ay * by), snap)
+    if ops.scalar:  # ops.wrap(math.atan2(...), snap), inline
+        a = _atan2(s * (ax * by - ay * bx), ax * bx + ay * by)
+        if a < 0.0:
+            a = a + TWO_PI
+        return 0.0 if a < snap or a > TWO_PI - snap else a
     # the same arithmetic with fewer temporaries (s is +-1: the product is exact)
     cr = np.multiply(ax, by)
     cr -= ay * bx
@@ -198,27 +202,42 @@ def csc_last(ops, r, rho, tau):
     return K, m, ops.atan2(m, rho)
 
 
-def csc_finish(ops, ok, a, arc1, rho, last, tau, bsg, tol):
-    """Straight along the line, then the last arc tangent to the line and to the target circle.
-
-    ``last`` is :func:`csc_last` for ``tau``; ``bsg`` picks the last arc's tangent point
-    b = +-m on the line. The last arc's angle is a constant of (tau, bsg)."""
+def csc_end(ops, rho, last, tau, bsg, tol):
+    """The parts of a CSC candidate that depend on (tau, bsg) and the problem only, not on the
+    first arc: (b, exists, arc3). ``last`` is :func:`csc_last` for ``tau``; ``bsg`` picks the last
+    arc's tangent point b = +-m on the line; the last arc's angle is a constant of (tau, bsg)."""
     K, m, g = last
     if tau < 0:
         ang = g if bsg < 0 else TWO_PI - g
     else:
         ang = math.pi - g if bsg > 0 else math.pi + g
-    straight = bsg * m - a
-    ok = ok & (straight >= -tol) & (K >= rho - tol)
-    arc3 = rho * ang
+    return bsg * m, K >= rho - tol, rho * ang
+
+
+def csc_finish(ops, ok, a, arc1, end, tol):
+    """Straight along the line, then the last arc tangent to the line and to the target circle;
+    ``end`` is :func:`csc_end`."""
+    b, exists, arc3 = end
+    straight = b - a
     if ops.scalar:
-        if not ok:
+        if not (ok and straight >= -tol and exists):
             return (INF, 0.0, 0.0, 0.0)
         if straight <= tol:
             straight = 0.0
         return (arc1 + straight + arc3, arc1, straight, arc3)
-    straight = ops.where(straight > tol, straight, 0.0)
+    ok = ok & (straight >= -tol) & exists
+    np.copyto(straight, 0.0, where=~(straight > tol))
     return (ops.where(ok, arc1 + straight + arc3, INF), arc1, straight, arc3)
+
+
+def csc_ends(ops, r, rho, tol):
+    """:func:`csc_end` of the four CSC candidates, in their order (tau -1, +1; b -m, +m)."""
+    out = []
+    for tau in (-1.0, 1.0):
+        last = csc_last(ops, r, rho, tau)
+        out.append(csc_end(ops, rho, last, tau, -1.0, tol))
+        out.append(csc_end(ops, rho, last, tau, 1.0, tol))
+    return tuple(out)
 
 
 def cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
@@ -409,10 +428,13 @@ def integrate(ops, px, py, th, rho, kinds, lengths):
         return x, y, th
     for s, ln in zip(kinds, lengths):
         straight = s == 0
+        turn = ~straight
         ks = ops.where(straight, 1.0, s)
         th = th + s * ln / rho
-        c2 = ops.where(straight, c0, ops.cos(th))
-        s2 = ops.where(straight, s0, ops.sin(th))
+        c2 = c0.copy()  # cos / sin of the new heading only where it turns
+        np.cos(th, out=c2, where=turn)
+        s2 = s0.copy()
+        np.sin(th, out=s2, where=turn)
         x = ops.where(straight, x + ln * c0, x + ks * rho * (s2 - s0))
         y = ops.where(straight, y + ln * s0, y - ks * rho * (c2 - c0))
         c0, s0 = c2, s2
@@ -499,15 +521,11 @@ def evaluate(ops, name: str, params: tuple, ctx: dict) -> list[tuple]:
         ok, a, arc1 = csc_line(ops, c1x, c1y, ctx[("power", s1)], hx, hy, rho, s1, asg, tol)
         if ops.scalar and not ok:
             return _NONE4
-        out = []
-        for tau in (-1.0, 1.0):
-            last = ctx.get(("last", tau))
-            if last is None:
-                last = csc_last(ops, r, rho, tau)
-                ctx[("last", tau)] = last
-            out.append(csc_finish(ops, ok, a, arc1, rho, last, tau, -1.0, tol))
-            out.append(csc_finish(ops, ok, a, arc1, rho, last, tau, 1.0, tol))
-        return out
+        ends = ctx.get("csc_ends")
+        if ends is None:
+            ends = csc_ends(ops, r, rho, tol)
+            ctx["csc_ends"] = ends
+        return [csc_finish(ops, ok, a, arc1, end, tol) for end in ends]
     if name == "empty":
         return empty(ops, ctx["px"], ctx["py"], hx, hy, r, params[0], tol)
     s1, sigma = params

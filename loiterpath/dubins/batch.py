@@ -68,6 +68,18 @@ def _layout(direction):
 _LAYOUTS = {key: _layout(key) for key in _SIGMAS}
 
 
+def _first_within(L, thr):
+    """Per column, the first row of ``L`` (M, n) that is <= ``thr`` (n,): np.argmax(L <= thr,
+    axis=0), as a scan over rows (contiguous, several times faster than the strided argmax)."""
+    M = L.shape[0]
+    j = np.zeros(L.shape[1], dtype=np.int64)
+    hit = np.empty(L.shape[1], dtype=bool)
+    for k in range(M - 1, 0, -1):
+        np.less_equal(L[k], thr, out=hit)
+        np.copyto(j, k, where=hit)
+    return j
+
+
 def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     """(sigma, codes (n, 3), segment lengths (n, 3)) for one chunk of problems.
 
@@ -148,7 +160,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
                     break
             rows = slice(None) if todo is None else todo
             thr = lmin + fam.TIE_REL * (lmin + scale[rows])
-            j = np.argmax(Lt <= thr, axis=0)
+            j = _first_within(Lt, thr)
             m = j.shape[0]
             if todo is None:
                 sg = seg[j, :, np.arange(n)]

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _families as fam
 from . import _inputs
-from .path import DubinsPath, Segment
+from .path import DubinsPath, Segment, advance
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _DIRECTION = {1.0: "ccw", -1.0: "cw"}
@@ -47,38 +47,93 @@ def _fast_floats(start, center, radius, turn_radius) -> tuple[float, ...] | None
     return vals
 
 
+def _steps(plan) -> tuple:
+    """The plan as the scalar solver walks it: per family (name, s1, sigma or asg, product
+    s1*sigma, ((candidate index, ((codes, sigma), ...)), ...)); outputs grouped per candidate,
+    in plan order (a CSC candidate serves both circulations)."""
+    steps = []
+    for name, params, outputs in plan:
+        groups: list = []
+        for i, codes, sigma in outputs:
+            if groups and groups[-1][0] == i:
+                groups[-1][1].append((codes, sigma))
+            else:
+                groups.append((i, [(codes, sigma)]))
+        p0 = params[0]
+        p1 = params[1] if len(params) > 1 else 0.0
+        steps.append((name, p0, p1, p0 * p1, tuple((i, tuple(o)) for i, o in groups)))
+    return tuple(steps)
+
+
+_STEPS = {key: _steps(plan) for key, plan in _PLANS.items()}
+_OPS = fam.SCALAR
+_INF = fam.INF
+_NEW = object.__new__
+_SET = object.__setattr__
+
+
 def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
            direction: str) -> tuple[float, tuple[int, int, int], tuple[float, float, float]]:
-    """(sigma, codes, segment lengths) of the shortest verified candidate (floats)."""
+    """(sigma, codes, segment lengths) of the shortest verified candidate (floats).
+
+    The same families, formulas (:mod:`._families`), candidate order and selection as the batch
+    solver, walked with plain floats: families whose necessary condition fails are skipped, CSC
+    partial results are shared between its four evaluations."""
+    ops = _OPS
     px = x0 - cx
     py = y0 - cy
     hx = math.cos(th0)
     hy = math.sin(th0)
-    ops = fam.SCALAR
     scale, tol, vtol, htol, hslope = fam.tolerances(ops, x0, y0, cx, cy, px, py, r, rho)
     ctx = fam.context(ops, px, py, hx, hy, r, rho, tol)
+    c1 = {1.0: ctx[("c1", 1.0)], -1.0: ctx[("c1", -1.0)]}
+    power = {1.0: ctx[("power", 1.0)], -1.0: ctx[("power", -1.0)]}
+    ends = None
     cands = []
-    best = fam.INF
+    append = cands.append
+    best = _INF
     ccc_wanted = None  # decided once, before the first CCC family (as the batch solver does)
     on_circle = abs(math.sqrt(px * px + py * py) - r) <= tol
-    for name, params, outputs in _PLANS[direction]:
-        if name == "empty":
+    rho2 = 2.0 * rho
+    for name, s1, p1, prod, groups in _STEPS[direction]:
+        if name == "csc":
+            c1x, c1y, _ = c1[s1]
+            ok, a, arc1 = fam.csc_line(ops, c1x, c1y, power[s1], hx, hy, rho, s1, p1, tol)
+            if not ok:
+                continue
+            if ends is None:
+                ends = fam.csc_ends(ops, r, rho, tol)
+            finish = fam.csc_finish
+            found = (finish(ops, ok, a, arc1, ends[0], tol), finish(ops, ok, a, arc1, ends[1], tol),
+                     finish(ops, ok, a, arc1, ends[2], tol), finish(ops, ok, a, arc1, ends[3], tol))
+        elif name == "empty":
             if not on_circle:
                 continue
-        elif name != "csc":
-            if name == "ccc":
+            found = fam.empty(ops, px, py, hx, hy, r, s1, tol)
+        else:
+            c1x, c1y, R1 = c1[s1]
+            # the necessary conditions of fam.family_needed, inline
+            if name == "cc":
+                K = abs(r + prod * rho)
+                if not (R1 <= K + rho2 + tol and R1 >= abs(K - rho2) - tol):
+                    continue
+                found = fam.cc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, p1, tol)
+            elif name == "ccc":
                 if ccc_wanted is None:
                     ccc_wanted = best > fam.ccc_floor(rho)
-                if not ccc_wanted:
+                if not ccc_wanted or not abs(R1 - abs(r - prod * rho)) <= 4.0 * rho + tol:
                     continue
-            if not fam.family_needed(name, params, ctx[("c1", params[0])][2], r, rho, tol):
-                continue
-        found = fam.evaluate(ops, name, params, ctx)
-        for i, codes, sigma in outputs:
+                found = fam.ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, p1, tol)
+            else:  # arc
+                if not abs(R1 - abs(r - prod * rho)) <= tol:
+                    continue
+                found = fam.single_arc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, p1, tol)
+        for i, outs in groups:
             cand = found[i]
             L = cand[0]
-            if L < fam.INF:
-                cands.append((L, cand, sigma, codes))
+            if L < _INF:
+                for codes, sigma in outs:
+                    append((L, cand, sigma, codes))
                 if L < best:
                     best = L
     for relax in fam.VERIFY_RELAX:  # a relaxed second pass only if nothing verifies (never seen)
@@ -99,6 +154,33 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
     raise RuntimeError("no candidate path verified (internal error); please report the inputs")
 
 
+def _path(start: tuple, segments: tuple, rho: float, direction: str) -> DubinsPath:
+    """``DubinsPath(start=start, segments=segments, turn_radius=rho, direction=direction)`` for
+    inputs the solver has already validated (finite floats, segments of positive finite length):
+    the same fields and junction poses (integrated by :func:`.path.advance`, as the constructor
+    does), without repeating the checks."""
+    path = _NEW(DubinsPath)
+    _SET(path, "start", start)
+    _SET(path, "segments", segments)
+    _SET(path, "turn_radius", rho)
+    _SET(path, "direction", direction)
+    pose = start
+    poses = [pose]
+    for seg in segments:
+        pose = advance(pose, seg.kind, seg.length, rho)
+        poses.append(pose)
+    _SET(path, "_poses", tuple(poses))
+    return path
+
+
+def _segment(kind: str, length: float) -> Segment:
+    """``Segment(kind, length)`` for a valid kind and a finite length > 0 (no re-validation)."""
+    seg = _NEW(Segment)
+    _SET(seg, "kind", kind)
+    _SET(seg, "length", length)
+    return seg
+
+
 def shortest_path_to_circle(start, center, radius, turn_radius, direction: str = "either") -> DubinsPath:
     """Shortest path from ``start`` (x, y, theta) to the circle (``center`` (x, y), ``radius`` m)
     flown at ``turn_radius`` m, arriving tangent to it circulating ``direction`` ("cw", "ccw" or
@@ -116,6 +198,6 @@ def shortest_path_to_circle(start, center, radius, turn_radius, direction: str =
     else:
         x0, y0, th0, cx, cy, r, rho = vals
     sigma, codes, segs = _solve(x0, y0, th0, cx, cy, r, rho, direction)
-    segments = tuple(Segment(fam.CODE_KIND[c], ln) for c, ln in zip(codes, segs) if c and ln > 0.0)
-    return DubinsPath(start=(x0, y0, th0), segments=segments, turn_radius=rho,
-                      direction=_DIRECTION[sigma])
+    kinds = fam.CODE_KIND
+    segments = tuple(_segment(kinds[c], ln) for c, ln in zip(codes, segs) if c and ln > 0.0)
+    return _path((x0, y0, th0), segments, rho, _DIRECTION[sigma])

@@ -43,6 +43,12 @@ def advance(pose: tuple[float, float, float], kind: str, length: float, turn_rad
     return (x2, y2, th2 % TWO_PI)
 
 
+def tangent_heading(bearing, direction: str):
+    """Math heading (rad) of a circle's tangent at ``bearing`` (rad, from its centre) when
+    circulating in ``direction`` ("ccw" or "cw"); scalars or arrays."""
+    return bearing + (math.pi / 2.0 if direction == "ccw" else -math.pi / 2.0)
+
+
 @dataclass(frozen=True)
 class DubinsPath:
     """A curvature-bounded path: a start pose and a sequence of segments flown at ``turn_radius``.

@@ -14,6 +14,7 @@ from pathlib import Path
 from ..atomic import write_text_atomic
 from ..errors import InputError
 from ..mission.plan import Plan
+from ._text import read_text
 
 
 def _mission_params(d: dict):
@@ -52,10 +53,4 @@ def write_plan_json(plan: Plan, path: str | os.PathLike) -> Path:
 
 def read_plan_json(path: str | os.PathLike) -> Plan:
     """Read a Plan JSON file; :class:`InputError` naming the file when unreadable or malformed."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not a text file ({exc.reason})") from exc
-    return loads(text, source=str(path))
+    return loads(read_text(path), source=str(path))

@@ -45,6 +45,7 @@ from ..mission.items import (
     Mission,
     MissionItem,
 )
+from ._text import read_text
 
 ALT_MODE_RELATIVE = 1  # QGC AltitudeMode values
 ALT_MODE_AMSL = 2
@@ -197,12 +198,7 @@ def from_dict(doc: Any, source: str = "plan", autopilot: Optional[str] = None) -
 
 def read_qgc_plan(path: str | os.PathLike, autopilot: Optional[str] = None) -> Mission:
     """Read a QGroundControl .plan file into a :class:`Mission` (see :func:`from_dict`)."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not a text file ({exc.reason})") from exc
+    text = read_text(path)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -56,6 +56,7 @@ from ..mission.items import (
     MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_OPERATION_CANCELLED,  # noqa: F401  (part of this module's names)
     MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_UNSUPPORTED,
     NON_INT_FRAME,
     Mission,
     MissionItem,
@@ -291,12 +292,12 @@ def _partial(link: Link, count_may_have_arrived: bool) -> bool:
     return link.autopilot != "px4" and count_may_have_arrived
 
 
-def _silence_error(link: Link, what: str, waited: float, partial: bool, note: bool):
+def _silence_error(link: Link, what: str, waited: float, partial: bool, note: bool, *, extra: str = ""):
     if link.silence_s() >= waited:
-        return LinkLost(f"lost link: nothing heard from the vehicle for {link.silence_s():.1f} s {what}",
-                        mission_may_be_partial=partial, mission_note=partial if note else None)
+        return LinkLost(f"lost link: nothing heard from the vehicle for {link.silence_s():.1f} s {what}"
+                        f"{extra}", mission_may_be_partial=partial, mission_note=partial if note else None)
     return Timeout(f"the vehicle stopped answering {what} ({waited:.1f} s without a reply)"
-                   f"{no_answer_hint(link)}", mission_may_be_partial=partial,
+                   f"{extra}{no_answer_hint(link)}", mission_may_be_partial=partial,
                    mission_note=partial if note else None)
 
 
@@ -499,37 +500,114 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
 
 
 # ----------------------------------------------------------------------------- download
+class _DownloadAcks:
+    """Tells a download's genuine refusals from the MISSION_ACKs that cannot belong to it.
+
+    What ArduPilot sends (libraries/GCS_MAVLink: GCS_Common.cpp, MissionItemProtocol*.cpp): it answers
+    ``MISSION_REQUEST_LIST`` with ``MISSION_COUNT``, or ``DENIED`` while an upload is in progress
+    (``UNSUPPORTED`` for a mission type it does not keep); ``MISSION_REQUEST_INT`` with the item,
+    ``DENIED`` while an upload is in progress, or ``ERROR`` (seq beyond the mission, after a
+    ``MISSION_COUNT`` giving the real size; an item it cannot read). And it answers every
+    ``MISSION_ITEM(_INT)`` that arrives outside an upload with ``ERROR``: a late (reordered or
+    duplicated) copy of an upload item that reaches the vehicle after its final ``MISSION_ACK`` makes
+    an ``ERROR`` that may reach a download at any moment. So:
+
+    - an ACK of another mission type, ``ACCEPTED`` or ``INVALID_SEQUENCE``: never a refusal, ignored;
+    - ``DENIED`` / ``UNSUPPORTED``: the download is refused, at once;
+    - any other code refuses the download only if it answers one of our requests. One arriving while
+      no request of ours is unanswered (before the first, or a second one for the same request) cannot;
+      one that may answer a request is counted, and the download is refused when ``limit`` requests in
+      a row were answered so without progress: a refusing vehicle answers every re-sent request the
+      same way, a stray item makes one ``ERROR`` per copy, and the awaited answer proves it stray.
+    """
+
+    def __init__(self, limit: int):
+        self.limit = limit
+        self.unanswered = 0      # requests sent since the last progress, not paired with an error ACK
+        self.refusals = 0        # requests since the last progress answered (it seems) by an error ACK
+        self.last_code: Optional[int] = None
+
+    def sent(self) -> None:
+        self.unanswered += 1
+
+    def progress(self, what: str) -> None:
+        if self.refusals:
+            log.debug("the vehicle answered the %s request: the MISSION_ACK(%s) before it was not a "
+                      "refusal (most likely its answer to a late upload item)", what,
+                      mission_result_name(self.last_code))
+        self.unanswered = self.refusals = 0
+
+    def check(self, link: Link, msg, what: str) -> None:
+        """Raise :class:`Rejected` if ``msg`` (a MISSION_ACK) refuses the download; else log and return."""
+        code = int(msg.type)
+        mission_type = int(getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION) or 0)
+        name = mission_result_name(code)
+        if mission_type != MAV_MISSION_TYPE_MISSION:
+            log.debug("download: ignoring MISSION_ACK(%s) of mission_type %d", name, mission_type)
+            return
+        if code in (MAV_MISSION_ACCEPTED, MAV_MISSION_INVALID_SEQUENCE):
+            log.debug("download: ignoring MISSION_ACK(%s), a stale acknowledgement of an earlier operation", name)
+            return
+        if code in (MAV_MISSION_DENIED, MAV_MISSION_UNSUPPORTED):
+            raise Rejected(f"download refused by the vehicle: {describe_result(code)}"
+                           + (" (vehicle is armed)" if code == MAV_MISSION_DENIED and link.armed else ""),
+                           code=code, code_name=name)
+        self.last_code = code
+        if self.unanswered <= 0:
+            log.debug("download: ignoring MISSION_ACK(%s) while waiting for %s: no request of ours is left "
+                      "to answer (the vehicle's answer to a late upload item)", name, what)
+            return
+        self.unanswered -= 1
+        self.refusals += 1
+        if self.refusals >= self.limit:
+            raise Rejected(f"download refused by the vehicle: {describe_result(code)} "
+                           f"({self.refusals} requests in a row for {what} answered so)",
+                           code=code, code_name=name)
+        log.debug("download: MISSION_ACK(%s) while waiting for %s, taken for the answer to a late upload "
+                  "item until the vehicle answers %d request(s) in a row so", name, what, self.limit)
+
+    def note(self) -> str:
+        if self.last_code is None:
+            return ""
+        return f"; MISSION_ACK({mission_result_name(self.last_code)}) seen and taken for a stray item's answer"
+
+
 def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25, retries: int = 5,
              progress: Optional[ProgressCallback] = None) -> Mission:
-    """Read the vehicle's mission (ArduPilot: item 0 is its home). Ends with MISSION_ACK(ACCEPTED)."""
-    item_timeout_s = min(item_timeout_s, timeout_s)
+    """Read the vehicle's mission (ArduPilot: item 0 is its home). Ends with MISSION_ACK(ACCEPTED).
 
-    def fail_on_ack(msg) -> None:
-        code = int(msg.type)
-        if code in (MAV_MISSION_ACCEPTED, MAV_MISSION_INVALID_SEQUENCE):
-            return  # stale acknowledgements of an earlier operation
-        raise Rejected(f"download refused by the vehicle: {describe_result(code)}",
-                       code=code, code_name=mission_result_name(code))
+    A MISSION_ACK that cannot be the vehicle's answer to this download (another mission type, a stale
+    ACCEPTED, the ERROR with which ArduPilot answers a late upload item) is ignored, see
+    :class:`_DownloadAcks`; a refusal raises :class:`Rejected`, silence :class:`Timeout`/:class:`LinkLost`.
+    """
+    item_timeout_s = min(item_timeout_s, timeout_s)
+    acks = _DownloadAcks(limit=max(3, retries + 1))
+
+    def for_us(m) -> bool:  # an ACK of another mission type is let through to be logged and ignored
+        return link.addressed_to_me(m) and (
+            m.get_type() == "MISSION_ACK" or getattr(m, "mission_type", 0) == MAV_MISSION_TYPE_MISSION)
 
     count: Optional[int] = None
     for attempt in range(retries + 1):
         link.send(link.mav.mission_request_list_encode(link.target_system, link.target_component,
                                                        MAV_MISSION_TYPE_MISSION))
+        acks.sent()
         deadline = time.monotonic() + timeout_s
         while count is None:
             msg = link.recv_match(("MISSION_COUNT", "MISSION_ACK"), max(deadline - time.monotonic(), 0.0),
-                                  condition=lambda m: _is_mission_msg(link, m))
+                                  condition=for_us)
             if msg is None:
                 break
             if msg.get_type() == "MISSION_ACK":
-                fail_on_ack(msg)
+                acks.check(link, msg, "MISSION_COUNT")
                 continue
             count = int(msg.count)
+            acks.progress("MISSION_REQUEST_LIST")
         if count is not None:
             break
     if count is None:
         raise _silence_error(link, "to MISSION_REQUEST_LIST (download)", timeout_s * (retries + 1),
-                             False, False)
+                             False, False, extra=acks.note())
     items: list[MissionItem] = []
     if progress is not None:
         progress(0, count, "downloading mission")
@@ -543,24 +621,25 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
             t_req = time.monotonic()
             link.send(link.mav.mission_request_int_encode(link.target_system, link.target_component,
                                                           seq, MAV_MISSION_TYPE_MISSION))
+            acks.sent()
             deadline = t_req + rtts.interval()
             while got is None:
                 msg = link.recv_match(("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
-                                      max(deadline - time.monotonic(), 0.0),
-                                      condition=lambda m: _is_mission_msg(link, m))
+                                      max(deadline - time.monotonic(), 0.0), condition=for_us)
                 if msg is None:
                     break
                 if msg.get_type() == "MISSION_ACK":
-                    fail_on_ack(msg)
+                    acks.check(link, msg, f"item {seq}")
                     continue
                 if int(msg.seq) == seq:
                     got = msg
+                    acks.progress(f"item {seq}")
                     if attempt == 0:
                         rtts.add(time.monotonic() - t_req)
             attempt += 1
         if got is None:
             raise _silence_error(link, f"to the request for item {seq} of {count} (download)",
-                                 give_up_s, False, False)
+                                 give_up_s, False, False, extra=acks.note())
         items.append(item_from_message(got))
         if progress is not None:
             progress(seq + 1, count, "downloading mission")

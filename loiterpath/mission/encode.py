@@ -16,24 +16,31 @@ Encodings (``docs/encodings.md`` has the reasoning):
     How ArduPlane leaves a 0-turn LOITER_TURNS (ArduPlane/commands_logic.cpp
     ``verify_loiter_turns``, mode_loiter.cpp ``isHeadingLinedUp``): only once its L1 loop is on
     the circle (``reached_loiter_target``) and has swept a sliver of angle, and then when it heads
-    within 10 deg of the *next nav item*. Master (2025) measures that heading at the aircraft's
-    position projected onto the circle it steers to (commanded x EAS2TAS^2, the loiter model's
-    ``nav_radius``) as that circle's tangent; older releases (and the embedded simulator) use the
-    aircraft's own position and ground course, and leave at once when the next item lies within
-    1.05 WP_LOITER_RAD of the centre. One layout serves both:
+    within 10 deg of the *next nav item*. Master (ArduPilot PR #26102, 2024; the embedded
+    simulator's default) measures that heading at the aircraft's position projected onto the
+    circle it steers to (commanded x EAS2TAS^2, the loiter model's ``nav_radius``) as that circle's
+    tangent, against the bearing from the projected point; older releases use the aircraft's own
+    position and ground course, and leave at once when the next item lies within 1.05
+    WP_LOITER_RAD (4.5: 0.99 x the loiter's radius) of the centre. One layout serves both:
 
     * every exit target lies ``EXIT_TARGET_DISTANCE_M`` (200 m) or more ahead of the arc's end on
       the tangent there: far outside any WP_LOITER_RAD, and far enough that the gap between the
       flown and the nav circle moves the exit by only a few degrees;
     * arc followed by a straight: the straight's end waypoint is the target; for a straight
       shorter than 200 m it is pushed ahead along the straight and its acceptance radius (param2)
-      reaches back to the real end. The exit comes up to the 10 deg tolerance early (plus a few
-      degrees on master); the leg from the exit point cuts the corner by about a metre;
+      reaches back to the real end, and is moved sideways towards the arc's centre by up to the
+      flown/nav radius gap (``STRAIGHT_SHIFT_K``) so that master's projected bearing does not
+      exit 5-8 deg earlier still. The exit comes up to the 10 deg tolerance early; the leg from
+      the exit point cuts the corner by about a metre;
     * arc followed by another arc (CC and CCC junctions) or ending the path: an *exit marker*
       ``NAV_WAYPOINT`` 200 m ahead on the tangent (between the flown and the nav circle), turned
       10 deg further round the turn so the 10 deg test fires at the arc's end; its acceptance
       radius covers the distance back, so it completes at once and the next loiter (or the
-      target) starts at the junction.
+      target) starts at the junction. Before a turn reversal the marker is turned
+      ``REVERSAL_LEAD_DEG`` less far round: the loiter is left early for the bank reversal;
+    * a first arc shorter than ``MIN_FIRST_LOITER_SWEEP_DEG`` followed by a straight is a
+      ``NAV_WAYPOINT`` at its end (the chord), not a loiter (a few degrees' entry error would
+      cost a whole extra circle).
 
     Straight ends hand over to the next loiter half a second of flight before the junction
     (param2): ArduPlane's automatic acceptance, ``min(WP_RADIUS, L1)`` scaled by the turn (50-80 m
@@ -76,9 +83,9 @@ ENCODINGS = ("arcs", "waypoints")
 #: The encoding that flies closest to the plan, per autopilot (docs/encodings.md): on ArduPlane
 #: SITL ``arcs`` tracked six routes within 2-8 m RMS where 25 m waypoints missed by 9-34 m (its L1
 #: loop steers along the current leg and cannot follow short legs round tight turns, but its loiter
-#: controller follows a circle); PX4 has no 0-turn LOITER_TURNS, so it gets ``waypoints``. The
-#: planner also picks ``waypoints`` on ArduPilot for a path that reverses its turn without a
-#: straight between (RL/LR), which the loiter law overshoots (docs/encodings.md).
+#: controller follows a circle); PX4 has no 0-turn LOITER_TURNS, so it gets ``waypoints``. Paths
+#: that reverse their turn (RL/LR) keep ``arcs``, left early before the reversal
+#: (``REVERSAL_LEAD_DEG``; docs/encodings.md).
 DEFAULT_ENCODING = {"ardupilot": "arcs", "px4": "waypoints"}
 AFTER = ("loiter", "rtl")
 #: ArduPlane's loiter-exit heading tolerance on the first circle (deg).
@@ -98,20 +105,36 @@ STRAIGHT_END_LEAD_S = 0.5
 #: Arcs sweeping less than this (deg) are flown as a waypoint corner, not a loiter: ArduPlane
 #: only tests the exit once its L1 loop is on the circle, which can come after a short arc's end.
 MIN_LOITER_SWEEP_DEG = 0.5
-#: The same for the path's first arc, which the aircraft enters from wherever it really is: a few
-#: degrees off the planned heading (a normal prediction error) the L1 loop reports the loiter
-#: captured only after such a short arc's exit heading has passed, and it flies a whole extra
-#: circle (+15 s at 52 m). Measured in the simulator (52 m turns, entered 4-8 deg off): 14-60 deg
-#: first arcs cost the circle, 76 deg ones did not. Shorter first arcs before a straight are flown
-#: as a waypoint corner (where the start line meets the straight's line); that corner costs
-#: transit cross-track as the arc grows (calm air, on-plan start: 2.3 m RMS at 14 deg, 4.1 at 29,
-#: 4.8 at 37, 5.5 at 45, 6.5 at 60 against 1.6-2.8 m as a loiter), hence 30 deg: arcs of 30-70 deg
-#: still risk the extra circle when entered a few degrees off.
-MIN_FIRST_LOITER_SWEEP_DEG = 30.0
+#: The same for the path's first arc when a straight follows it, which the aircraft enters from
+#: wherever it really is: a few degrees off the planned heading (a normal prediction error) the L1
+#: loop reports the loiter captured only after a short arc's exit heading has passed, and it flies
+#: a whole extra circle (+15 s at 52 m turns). Measured in the simulator (52 m turns, entered 4-8
+#: deg off): 14-60 deg first arcs cost the circle, 76 deg ones did not. Shorter first arcs fly as
+#: a waypoint at the arc's end (the chord; param2 1 m, the best of 0-30 m), which costs transit
+#: cross-track as the arc grows (calm air, on-plan start: 1.7 m RMS at 14 deg, 3.4 at 29, 4.0 at 37,
+#: 4.8 at 45; about 1 m more entered 6 deg off; a loiter flies 1.6-2.4 m on plan, 25-30 m with the
+#: extra circle; a 28 deg corner on an RSR route peaked at 10.2 m against 6.6 m as a loiter), hence
+#: 25 deg, where the corner stays within the arcs encoding's 10 m: first arcs of 25-70 deg still
+#: risk the extra circle when entered a few degrees off.
+MIN_FIRST_LOITER_SWEEP_DEG = 25.0
+
+#: Before a turn reversal (an arc followed by an arc the other way) the exit marker is turned this
+#: much less far round, so that the loiter is left that much early: the bank takes about a second
+#: to reverse (roll lag and rate limit), during which the aircraft keeps turning the old way and
+#: overshoots the junction into the next circle's capture. Measured in the simulator on three
+#: RL paths at 52 m turns (calm air): 0 deg 10-67 m RMS (one flew an extra circle), 8-12 deg
+#: 3.1-3.6 m RMS, 15-20 deg 3.9-5.0 m; 10 deg is about 0.4 s of flight at 23.5 m/s.
+REVERSAL_LEAD_DEG = 10.0
+#: A straight's end pushed ahead (a straight shorter than EXIT_TARGET_DISTANCE_M after an arc) is
+#: moved towards the arc's side by this fraction of (flown - nav radius) x push / 200 m: ArduPlane
+#: master measures the exit bearing from the aircraft projected onto the nav circle, inside the
+#: flown one, which on the straight's own line would exit atan(gap / 200 m) (5-8 deg) early.
+#: Measured (simulator, LSL/RSL paths with 48-80 m straights): 6.3-6.5 m RMS unshifted, 3.8 m at 1.
+STRAIGHT_SHIFT_K = 1.0
 
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
-ROLE_CORNER = "arc-corner"  # a short first arc flown as a waypoint corner
+ROLE_CORNER = "arc-corner"  # a short first arc flown as a waypoint at its end
 ROLE_TARGET, ROLE_HOLD, ROLE_RTL = "target-loiter", "hold-loiter", "rtl"
 
 
@@ -236,21 +259,19 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
     reach = EXIT_TARGET_DISTANCE_M
     mid = 0.5 * (rho + arc_nav_radius_m)  # between the flown and the nav circle
     min_first = math.radians(MIN_FIRST_LOITER_SWEEP_DEG)
-    loiter_kinds = [s.kind != "S" and s.length / rho >= (min_first if i == 0 else min_sweep)
+    corner_first = len(segs) > 1 and segs[1].kind == "S"  # a short first arc then flies as a corner
+    loiter_kinds = [s.kind != "S" and s.length / rho >= (min_first if i == 0 and corner_first else min_sweep)
                     for i, s in enumerate(segs)]
     for i, seg in enumerate(segs):
         s_end = float(bounds[i + 1])
         x1, y1, th1 = poses[i + 1]
         alt = float(alt_at(s_end))
         last = i == len(segs) - 1
-        if i == 0 and seg.kind != "S" and not loiter_kinds[0] and not last and segs[1].kind == "S" \
-                and seg.length / rho > min_sweep:
-            # a short first arc before a straight: a waypoint where the start line and the
-            # straight's line meet (the corner the arc rounds), then the straight's end
-            x0, y0, th0 = poses[0]
-            half = math.tan(0.5 * seg.length / rho) * rho
-            rows.add(ROLE_CORNER, MAV_CMD_NAV_WAYPOINT, x0 + half * math.cos(th0), y0 + half * math.sin(th0),
-                     float(alt_at(0.0)))
+        if i == 0 and seg.kind != "S" and not loiter_kinds[0] and corner_first and seg.length / rho > min_sweep:
+            # a short first arc before a straight: a waypoint at its end (accepted as the aircraft
+            # crosses it, 1 m), the chord of the arc, then the straight's end
+            rows.add(ROLE_CORNER, MAV_CMD_NAV_WAYPOINT, x1, y1, alt,
+                     p2=quantize_acceptance_radius(1.0, autopilot))
             continue
         if not loiter_kinds[i]:
             # a straight (or an arc too short to be a loiter): a waypoint where it ends, unless a
@@ -261,8 +282,13 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
                 hand_over = lead_m if last else straight_end_acceptance_m(lead_m, arc_commanded_radius_m, rho)
                 accept = quantize_acceptance_radius(min(255.0, math.ceil(ext + hand_over)) if ext + hand_over > 0
                                                     else 0.0, autopilot)
-                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, x1 + ext * math.cos(th1),
-                         y1 + ext * math.sin(th1), alt, p2=accept)
+                sx, sy = x1 + ext * math.cos(th1), y1 + ext * math.sin(th1)
+                if ext > 0.0 and i > 0 and loiter_kinds[i - 1] and seg.kind == "S":
+                    k = -_arc_sign(segs[i - 1].kind)  # +1: the previous arc's centre is to the left
+                    shift = STRAIGHT_SHIFT_K * (rho - arc_nav_radius_m) * ext / reach
+                    sx += shift * k * -math.sin(th1)
+                    sy += shift * k * math.cos(th1)
+                rows.add(ROLE_STRAIGHT, MAV_CMD_NAV_WAYPOINT, sx, sy, alt, p2=accept)
             continue
         cx, cy = centres[i]
         sign = _arc_sign(seg.kind)
@@ -273,11 +299,14 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         # exit marker: far ahead on the tangent at the arc's end (between the flown and the nav
         # circle), turned by the exit tolerance further round the turn, accepted at once
         ux, uy = (x1 - cx) / rho, (y1 - cy) / rho
-        th_m = th1 - sign * lead  # R (cw) turns to smaller math headings
+        reverses = not last and segs[i + 1].kind not in ("S", seg.kind) and loiter_kinds[i + 1]
+        early = math.radians(REVERSAL_LEAD_DEG) if reverses else 0.0
+        th_m = th1 - sign * (lead - early)  # R (cw) turns to smaller math headings
         mx = cx + mid * ux + reach * math.cos(th_m)
         my = cy + mid * uy + reach * math.sin(th_m)
         gap = math.hypot(mx - x1, my - y1)
-        accept = quantize_acceptance_radius(min(255.0, math.ceil(gap + EXIT_MARKER_MARGIN_M)), autopilot)
+        accept = quantize_acceptance_radius(min(255.0, math.ceil(gap + EXIT_MARKER_MARGIN_M + early * rho)),
+                                            autopilot)
         rows.add(ROLE_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
     s_j = bounds[1:] if len(segs) else np.array([0.0])
     xy_j = np.asarray(poses[1:] if len(segs) else poses[:1])[:, :2]

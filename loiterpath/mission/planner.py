@@ -16,9 +16,10 @@ What the planner does, in order:
    model at the loiter altitude AMSL) is closest to ``radius_m``; the plan targets that flown
    circle (``circle_radius_m``) and commands that value (``commanded_radius_m``);
 4. solves the shortest Dubins path to that circle (``loiterpath.dubins.shortest_path_to_circle``);
-5. ramps the altitude (:mod:`.sampling`) and encodes the mission (:mod:`.encode`); with no
-   encoding asked for, an ArduPilot path that reverses its turn without a straight between (RL,
-   LR) is encoded as ``waypoints``, which flies it closer than ``arcs`` (docs/encodings.md);
+5. ramps the altitude (:mod:`.sampling`) and encodes the mission (:mod:`.encode`); arcs of less
+   than ``SLIVER_ARC_DEG`` are dropped first; an ArduPilot path that reverses its turn without a
+   straight between (RL, LR) keeps ``arcs``, each loiter before a reversal left early for the
+   bank reversal (``REVERSALS_AS_WAYPOINTS`` restores the old switch to ``waypoints``);
 6. computes the expected length and time (ground speed along each heading in the wind).
 """
 
@@ -30,9 +31,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..dubins.path import tangent_heading
 from ..errors import InputError
 from ..geo import LocalFrame, check_lat_lon, compass_to_math
-from .encode import AFTER, Target, check_encoding, encode
+from .encode import AFTER, MIN_LOITER_SWEEP_DEG, REVERSAL_LEAD_DEG, Target, check_encoding, encode
 from .items import AUTOPILOTS
 from .loiter_model import LoiterModel, eas2tas
 from .plan import Plan
@@ -42,7 +44,7 @@ from .sampling import (
     default_min_spacing_m, sample_waypoints,
 )
 from .turn_radius import (
-    DEFAULT_BANK_MARGIN, l1_distance_m, l1_trackable_radius_m, plan_turn_radius,
+    DEFAULT_BANK_MARGIN, _finite, l1_distance_m, l1_trackable_radius_m, plan_turn_radius,
     wind_vector,
 )
 
@@ -62,19 +64,10 @@ def local_frame(lat0: float, lon0: float) -> LocalFrame:
 
 
 def _num(name: str, value, *, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(value, bool) or value is None:
+    """:func:`.turn_radius._finite` that also refuses booleans (None is refused there)."""
+    if isinstance(value, bool):
         raise InputError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InputError(f"{name} must be finite, got {value!r}")
-    if positive and v <= 0.0:
-        raise InputError(f"{name} must be > 0, got {v:g}")
-    if nonneg and v < 0.0:
-        raise InputError(f"{name} must be >= 0, got {v:g}")
-    return v
+    return _finite(name, value, positive=positive, nonneg=nonneg)
 
 
 def _check_lat_lon(lat: float, lon: float, name: str) -> None:
@@ -111,8 +104,27 @@ def _circle_time(radius: float, direction: str, airspeed: float, wind: tuple[flo
         return 2.0 * math.pi * radius / airspeed
     n = 72
     phi = (np.arange(n) + 0.5) * (2.0 * math.pi / n)
-    theta = phi + (math.pi / 2.0 if direction == "ccw" else -math.pi / 2.0)
+    theta = tangent_heading(phi, direction)
     return float(np.sum((2.0 * math.pi * radius / n) / _groundspeed(airspeed, wind, theta)))
+
+
+#: Arcs sweeping less than this (deg) are dropped from the solved path before it is encoded: a
+#: solver can return a vanishing first or last arc (e.g. R 0 deg, L 189 deg), which would make a
+#: path read as a turn reversal; dropping it moves the path's end by well under a millimetre.
+SLIVER_ARC_DEG = 0.1
+#: Encode ArduPilot paths that reverse their turn without a straight (RL, LR) as ``waypoints``
+#: when no encoding is asked for. Off: ``arcs`` now leaves the loiter before a reversal early by
+#: encode.REVERSAL_LEAD_DEG and flies such paths closer than waypoints (docs/encodings.md).
+REVERSALS_AS_WAYPOINTS = False
+
+
+def _drop_sliver_arcs(path):
+    """``path`` without arcs sweeping less than :data:`SLIVER_ARC_DEG` (the same object if none)."""
+    lim = math.radians(SLIVER_ARC_DEG) * path.turn_radius
+    keep = tuple(sg for sg in path.segments if sg.kind == "S" or sg.length >= lim)
+    if len(keep) == len(path.segments):
+        return path
+    return type(path)(path.start, keep, path.turn_radius, path.direction)
 
 
 def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading_deg: float,
@@ -298,21 +310,22 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     arrival_dir = path.direction or ("ccw" if direction == "either" else direction)
     if direction != "either" and arrival_dir != direction:  # pragma: no cover - solver contract
         raise InputError(f"direction: the solver arrived {arrival_dir}, not {direction}")
+    path = _drop_sliver_arcs(path)
     length = path.length
     kinds = path.word
-    if encoding == "arcs" and any(a + b in ("RL", "LR") for a, b in zip(kinds, kinds[1:])):
-        if encoding_asked is None:
-            # a turn reversal without a straight: ArduPlane's loiter law overshoots it and short
-            # arcs after it can cost a whole extra circle; waypoints fly such paths closer
+    # the turns that count (an arc below MIN_LOITER_SWEEP_DEG is not flown as a loiter)
+    flown_kinds = "".join(sg.kind for sg in path.segments
+                          if sg.kind == "S" or sg.length / path.turn_radius >= math.radians(MIN_LOITER_SWEEP_DEG))
+    reverses = any(a + b in ("RL", "LR") for a, b in zip(flown_kinds, flown_kinds[1:]))
+    if encoding == "arcs" and reverses:
+        if REVERSALS_AS_WAYPOINTS and encoding_asked is None:
             encoding, arc_cmd, arc_nav = "waypoints", None, None
             notes = [n for n in notes if not n.startswith("turn radius raised")]
             notes.append(f"encoding: waypoints, because the path ({kinds}) reverses its turn without a "
-                         "straight between, which the arcs encoding flies poorly")
+                         "straight between")
         else:
-            notes.append(f"path {kinds} reverses its turn without a straight between: ArduPlane's L1 loop "
-                         "overshoots such junctions (about 0.4 x the turn radius at the smallest trackable "
-                         "radius in the embedded simulator) and a short arc after one can cost a whole "
-                         "extra circle; the waypoints encoding flies such paths closer")
+            notes.append(f"path {kinds} reverses its turn without a straight between: each loiter before a "
+                         f"reversal is left {REVERSAL_LEAD_DEG:g} deg early, for the bank reversal")
 
     # ---- altitude, sampling, encoding ------------------------------------------------------------
     _, reached, grad = altitude_profile(np.array([length]), length, start_alt_m, loiter_alt_m,

@@ -108,6 +108,7 @@ def run_upload(cell: str, seed: int, *, speedup: float = 1.0, n_waypoints: int =
         # connect over a clean link, then switch the faults on: the matrix is about the upload
         with FaultyRelay(("127.0.0.1", sim.port), FaultProfile(), seed=seed, drop=drop) as relay:
             link = connect(relay.connection_string, timeout_s=10.0)
+            worker: Optional[threading.Thread] = None
             try:
                 relay.profile = profile
                 result = RunResult(cell=cell, seed=seed, outcome="HANG", elapsed_s=0.0)
@@ -144,5 +145,5 @@ def run_upload(cell: str, seed: int, *, speedup: float = 1.0, n_waypoints: int =
                     result.outcome = "verified" if (up.verified and result.stored_matches) else "WRONG"
                 return result
             finally:
-                if not (locals().get("worker") is not None and worker.is_alive()):
+                if worker is None or not worker.is_alive():   # a hung upload still owns the link
                     link.close()

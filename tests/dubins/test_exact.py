@@ -275,3 +275,92 @@ def test_start_heading_at_or_next_to_the_centre_line(th, r, rho, direction):
     p = solve(start, (11.0, 0.0), r, rho, direction)
     b = brute_force_to_circle(start, (11.0, 0.0), r, rho, direction)
     assert abs(p.length - b) <= REL * max(b, rho), (p.length, b, p.word)
+
+
+# ------------------------------------------------------------------------------- near-tangent CC
+
+# Starts on the circle (rho < r/2) whose optimum is a tiny near-tangent CC path. The reference used
+# to accept LSR/RSL with the two turn circles up to 1e-14 relative short of tangency, the straight
+# clipped to 0: such a "path" misses its goal, and the golden section over arrival angles found
+# these near misses 1e-9..4e-9 (relative to max(length, rho)) shorter than the true optimum, so
+# the exact solver failed against it. Found by seeded construction (below); the number after each
+# case is the old reference's error.
+NEAR_TANGENT_CC = [
+    ((93.9001453570303, 47.293282382275876, 2.340226173190479), (84.8547457601874, 38.53242366194132),
+     12.592533477590113, 5.831552635477941, "ccw"),  # -3.88e-09
+    ((31.227390170232184, -39.645551248544145, 5.071708783013518), (74.79649218021953, -23.280395364058833),
+     46.54121804465573, 17.065268086852964, "ccw"),  # -3.21e-09
+    ((55.412242359136265, -86.18574888094943, 3.7572979507218687), (52.070352561487795, -81.46198915698733),
+     5.786374802011489, 2.7458297762491775, "cw"),  # -3.19e-09
+    ((33.405261978758816, 95.18917975846107, 1.8832988294992052), (41.48818469124046, 97.80078165121543),
+     8.494357187108971, 2.465156380547366, "cw"),  # -3.13e-09
+    ((23.56722480094905, 12.874649204457688, 7.755752485984944), (11.083860811041674, 14.104988014270631),
+     12.543847499529324, 1.4871147849130222, "ccw"),  # -2.62e-09
+    ((73.07675291423912, 0.4462896261974887, 3.759491687676205), (69.56743987093571, 5.383679981866308),
+     6.057483104404903, 2.1394778741675853, "cw"),  # -2.58e-09
+    ((-55.09101059014433, 0.39444743499783996, 1.9804326005656354), (-17.529132556463423, 16.704411343485177),
+     40.950086741218016, 13.925044468531649, "cw"),  # -2.46e-09
+    ((170.29371447010527, -35.642458228581724, -1.3557428890227325), (99.83102035787857, -51.03295509705559),
+     72.12391181440267, 28.003066603720654, "cw"),  # -2.38e-09
+]
+
+
+def near_tangent_cc_suite(n: int, seed: int):
+    """``n`` seeded starts on the circle with the heading 1e-5..1e-1 rad off the arrival tangent
+    (rho < r/2, centres within 100 m of the origin): the optimum is a tiny CC path near tangency."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        r = float(10 ** rng.uniform(0.5, 3))
+        rho = r * float(rng.uniform(0.05, 0.48))
+        c = rng.uniform(-100.0, 100.0, 2)
+        a = float(rng.uniform(0, TAU))
+        direction = str(rng.choice(["cw", "ccw"]))
+        delta = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-5, -1))
+        th = a + (math.pi / 2 if direction == "ccw" else -math.pi / 2) + delta
+        start = (float(c[0] + r * math.cos(a)), float(c[1] + r * math.sin(a)), th)
+        out.append((start, (float(c[0]), float(c[1])), r, rho, direction))
+    return out
+
+
+@pytest.mark.parametrize("start,center,r,rho,direction", NEAR_TANGENT_CC)
+def test_near_tangent_cc_regressions(start, center, r, rho, direction):
+    p = solve(start, center, r, rho, direction)
+    b = brute_force_to_circle(start, center, r, rho, direction)
+    assert p.word in ("LR", "RL"), p.word
+    assert abs(p.length - b) <= REL * max(b, rho), (p.length, b, (b - p.length) / max(b, rho))
+    off, dth = arrival_errors(p, center, r)
+    assert off <= 1e-12 * r and dth <= 1e-9
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_near_tangent_cc_suite(seed):
+    failures = []
+    for start, center, r, rho, direction in near_tangent_cc_suite(40, seed):
+        p = solve(start, center, r, rho, direction)
+        b = brute_force_to_circle(start, center, r, rho, direction)
+        if abs(p.length - b) > REL * max(b, rho):
+            failures.append(f"{(start, center, r, rho, direction)!r}: {p.word} {p.length!r} vs brute force {b!r}")
+    assert not failures, "\n".join(failures)
+
+
+@pytest.mark.parametrize("e", [0.0, 1e-16, 2e-15, 5e-15, 9e-15, 2e-14])
+def test_reference_rejects_lsr_short_of_tangency(e):
+    """The reference's mixed words need the full 2 rho between the turn circles: short of it the
+    straight would be clipped to 0 and the "path" would miss its goal."""
+    from reference import c2c_length, c2c_words
+
+    rho = 10.0
+    D = 2.0 * rho * (1.0 - e)  # start (0, 0, 0): left circle at (0, rho); goal's right circle at D
+    th1 = 2.1
+    cg = (D * math.cos(0.7), rho + D * math.sin(0.7))
+    goal = (cg[0] - rho * math.sin(th1), cg[1] + rho * math.cos(th1), th1)
+    dist = math.hypot(cg[0], cg[1] - rho)
+    mixed = [lens for word, lens in c2c_words((0.0, 0.0, 0.0), goal, rho) if word == "LSR"]
+    if dist < 2.0 * rho:
+        assert not mixed
+    for lens in mixed:
+        end = integrate((0.0, 0.0, 0.0), list(zip("LSR", lens)), rho)
+        assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= 1e-13 * rho
+    assert c2c_length((0.0, 0.0, 0.0), goal, rho) == pytest.approx(
+        min(sum(lens) for _, lens in c2c_words((0.0, 0.0, 0.0), goal, rho)), rel=1e-15)

@@ -54,6 +54,24 @@ def test_scenario_flies_and_passes_the_check(sc, tmp_path):
     assert (tmp_path / "track.tlog").stat().st_size > 10_000
 
 
+#: one turn in 8 m/s wind: circling takes longer than in calm air, so a follow time of
+#: turns x 2 pi R / V x 1.1 ended the recording before one full turn (the cross-wind one failed
+#: loiter_turns at 0.9 turns); the flow now follows the LOITER_TURNS item to its completion
+WIND_8MS = [
+    Scenario("wind-8ms-cross-either", (0.0, 1200.0), heading_deg=90.0, radius_m=180.0, wind_en=(4.8, -6.4)),
+    Scenario("wind-8ms-head-cw", (-1000.0, -600.0), heading_deg=90.0, radius_m=150.0, direction="cw",
+             wind_en=(-8.0, 0.0)),
+]
+
+
+@pytest.mark.parametrize("sc", WIND_8MS, ids=[s.name for s in WIND_8MS])
+def test_one_turn_in_strong_wind_is_recorded_to_the_end(sc, tmp_path):
+    res = fly_scenario(sc, tmp_path / "track.tlog")
+    _assert_flown(sc, res)
+    assert res.report.metrics.loiter.turns_completed >= 1.0
+    assert not [n for n in res.notes if n.startswith("stopped following")], res.notes
+
+
 def test_turn_radius_above_the_circle_radius_is_refused_before_the_vehicle_is_touched():
     """rho > r: the circle cannot be flown at that turn radius; the flow refuses while planning
     (InputError naming radius_m), before anything is uploaded."""

@@ -9,13 +9,11 @@ from _e2e_support import HOME, SENSOR, SENSOR_FRAME
 pytest.importorskip("loiterpath.sim.vehicle")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.mission.encode: a short first arc (here L 14 deg at rho 52 m) is encoded as a 0-turn "
-    "NAV_LOITER_TURNS (MIN_LOITER_SWEEP_DEG is 0.5 deg). ArduPlane (and the simulator) test the exit "
-    "heading only once the L1 loop reports the loiter captured; started 5 deg off the planned heading "
-    "(a normal prediction error of the fly flow) that comes after the exit heading has passed, and the "
-    "aircraft flies one whole extra circle (+15 s). Fix: fly arcs shorter than ~45 deg as a waypoint "
-    "corner (or raise MIN_LOITER_SWEEP_DEG), and/or have loiterpath.fly lead more"))
+# Formerly a strict xfail: a short first arc (L 14 deg at rho 52 m) encoded as a 0-turn
+# NAV_LOITER_TURNS, entered 5 deg off the planned heading, cost a whole extra circle (+15 s)
+# because the exit heading passed before the L1 loop reported the loiter captured. Fixed in
+# loiterpath.mission.encode: first arcs under MIN_FIRST_LOITER_SWEEP_DEG before a straight fly as
+# a waypoint at the arc's end.
 def test_short_first_arc_with_a_small_heading_error_costs_no_extra_circle():
     from loiterpath.mission import make_plan
     from loiterpath.sim.vehicle import SimVehicle

@@ -116,10 +116,10 @@ def test_killed_write_leaves_old_file(tmp_path, make_plan, suffix):
     child.start()
     try:
         assert reached.wait(120), "child never reached the write"
+        # The new data is being written to a temporary file: anonymous (O_TMPFILE) on Linux, so
+        # nothing else is visible in the folder; a hidden named one elsewhere.
         tmps = [p for p in tmp_path.iterdir() if p.name != target.name]
-        assert len(tmps) == 1 and tmps[0].stat().st_size > 0  # the new data was being written
-        if suffix != ".png":  # a picture of more waypoints is not necessarily a larger file
-            assert tmps[0].stat().st_size > len(old)
+        assert len(tmps) <= 1
         os.kill(child.pid, signal.SIGKILL)
         child.join()
     finally:
@@ -128,5 +128,6 @@ def test_killed_write_leaves_old_file(tmp_path, make_plan, suffix):
             child.join()
     assert child.exitcode == -signal.SIGKILL
     assert target.read_bytes() == old
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]  # no debris either
     if suffix in files.MISSION_SUFFIXES:
         assert len(files.read_mission(target)) == len(make_plan(n_waypoints=2).mission)

@@ -6,7 +6,8 @@ It listens on an ephemeral port (``udpin:127.0.0.1:0``); clients connect to ``pe
 ``rerequest_s``, ``OPERATION_CANCELLED`` after ``upload_timeout_s``) or as PX4 does (no home,
 ``MISSION_REQUEST_INT``, the new mission replaces the old one only when complete). Knobs (see
 :class:`PeerConfig`) make it misbehave: repeat or reorder requests, answer with an error ACK, stop
-answering, fall silent altogether, drop packets, corrupt what it stores, require signing.
+answering, fall silent altogether, drop packets, corrupt what it stores, require signing, refuse
+downloads, answer late upload items with ``MISSION_ACK(ERROR)`` or send such stray ACKs mid-download.
 
 It also answers COMMAND_LONG (arm, mode, message interval, mission start, set current),
 PARAM_REQUEST_READ, and streams simple telemetry from a point-mass that flies its mission in AUTO.
@@ -46,6 +47,12 @@ class PeerConfig:
     upload_timeout_s: float = 8.0
     capacity: int = 650
     corrupt: Optional[tuple] = None         # (seq, field, delta): alter a stored item after upload
+    answer_stray_items: bool = False        # MISSION_ACK(ERROR) for an item outside an upload (ArduPilot)
+    refuse_download: Optional[int] = None   # MISSION_ACK code sent instead of MISSION_COUNT, every time
+    refuse_item: Optional[tuple] = None     # (seq, code): MISSION_ACK sent instead of that item (None: silence)
+    # "count" or a seq -> ((code, mission_type), ...): MISSION_ACKs sent once just before that download
+    # answer (as a late upload item reaching the vehicle then would make), even when the protocol is quiet
+    stray_acks: dict = field(default_factory=dict)
     heartbeat_s: float = 0.25
     params: dict = field(default_factory=lambda: {
         "ROLL_LIMIT_DEG": 65.0, "AIRSPEED_CRUISE": 22.0, "WP_LOITER_RAD": 80.0,
@@ -91,7 +98,8 @@ class Peer(threading.Thread):
         self.stop_event = threading.Event()
         self.stats = {"received": 0, "dropped_in": 0, "dropped_out": 0, "items_received": 0,
                       "requests_sent": 0, "bad_data": 0, "commands": [], "intervals": {},
-                      "uploads_completed": 0, "param_reads": 0, "mavlink2_in": 0, "mavlink1_in": 0}
+                      "uploads_completed": 0, "param_reads": 0, "mavlink2_in": 0, "mavlink1_in": 0,
+                      "stray_items": 0, "stray_acks_sent": 0}
         # mission state: list of stored items (dicts); ArduPilot keeps home separately at seq 0
         self.mission: list[dict] = []
         self.current_seq = 0
@@ -170,8 +178,13 @@ class Peer(threading.Thread):
         ts = getattr(msg, "target_system", self.cfg.system)
         return ts in (0, self.cfg.system)
 
-    def _ack(self, code: int) -> None:
-        self.send(self.conn.mav.mission_ack_encode(255, 190, code, 0))
+    def _ack(self, code: int, mission_type: int = 0) -> None:
+        self.send(self.conn.mav.mission_ack_encode(255, 190, code, mission_type))
+
+    def _stray_acks(self, key) -> None:
+        for code, mission_type in self.cfg.stray_acks.pop(key, ()):
+            self.stats["stray_acks_sent"] += 1
+            self._ack(code, mission_type)
 
     def _text(self, text: str, severity: int = 4) -> None:
         self.send(self.conn.mav.statustext_encode(severity, text.encode()[:50]))
@@ -277,7 +290,12 @@ class Peer(threading.Thread):
         self._request(self.order[0])
 
     def _on_item(self, m) -> None:
-        if not self.receiving or self.quiet_mission:
+        if self.quiet_mission:
+            return
+        if not self.receiving:
+            self.stats["stray_items"] += 1
+            if self.cfg.answer_stray_items:
+                self._ack(1)  # ERROR: ArduPilot's answer to an item when no upload is in progress
             return
         cfg = self.cfg
         expected = self.order[self.order_i]
@@ -344,10 +362,14 @@ class Peer(threading.Thread):
                 self.mission[idx][fld] = self.mission[idx][fld] + delta
 
     def _on_request_list(self, m) -> None:
+        self._stray_acks("count")
         if self.quiet_mission:
             return
         if self.receiving:
             self._ack(14)
+            return
+        if self.cfg.refuse_download is not None:
+            self._ack(self.cfg.refuse_download)
             return
         self.send(self.conn.mav.mission_count_encode(255, 190, len(self.mission_items_for_download()), 0))
 
@@ -360,6 +382,11 @@ class Peer(threading.Thread):
         items = self.mission_items_for_download()
         if m.seq >= len(items):
             self._ack(13)
+            return
+        self._stray_acks(m.seq)
+        if self.cfg.refuse_item is not None and self.cfg.refuse_item[0] == m.seq:
+            if self.cfg.refuse_item[1] is not None:
+                self._ack(self.cfg.refuse_item[1])
             return
         it = items[m.seq]
         self.send(self.conn.mav.mission_item_int_encode(

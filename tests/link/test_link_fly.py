@@ -9,7 +9,7 @@ import pytest
 from link_support import HOME, make_mission
 
 from loiterpath.cli import main
-from loiterpath.fly import measure_state, on_circle, predict_pose
+from loiterpath.fly import estimate_latency, loiter_lap_time_s, measure_state, on_circle, predict_pose
 from loiterpath.geo import WGS84
 
 
@@ -54,6 +54,42 @@ def test_on_circle():
     assert not on_circle(_sample(0, lat, lon, 90.0), HOME[0], HOME[1], 100.0, "ccw")
     assert on_circle(_sample(0, lat, lon, 270.0), HOME[0], HOME[1], 100.0, "ccw")
     assert not on_circle(_sample(0, lat, lon, 90.0), HOME[0], HOME[1], 150.0, "cw")
+
+
+def _plan(wind=(0.0, 0.0), after="loiter"):
+    from loiterpath.mission import make_plan
+
+    return make_plan(start_lat=HOME[0], start_lon=HOME[1], start_alt_m=100.0, heading_deg=0.0,
+                     sensor_lat=HOME[0] + 0.01, sensor_lon=HOME[1] + 0.005, radius_m=150.0, loiter_alt_m=100.0,
+                     airspeed_ms=22.0, bank_limit_deg=45.0, wind_ms=wind, after=after, home=(*HOME[:2], 584.0))
+
+
+def test_loiter_lap_time_is_wind_aware():
+    calm, windy = _plan(), _plan(wind=(8.0, 0.0))
+    v = calm.extra["true_airspeed_ms"]
+    assert loiter_lap_time_s(calm) == pytest.approx(2 * math.pi * calm.circle_radius_m / v, rel=1e-3)
+    assert loiter_lap_time_s(windy) > 1.05 * 2 * math.pi * windy.circle_radius_m / v  # slower in wind
+    # without the planner's value the ground speed is integrated around the circle: the same time
+    bare = SimpleNamespace(extra={"true_airspeed_ms": v}, airspeed_ms=windy.airspeed_ms, groundspeed_ms=1.0,
+                           wind_ms=windy.wind_ms, circle_radius_m=windy.circle_radius_m)
+    assert loiter_lap_time_s(bare) == pytest.approx(windy.extra["loiter_turn_time_s"], rel=2e-3)
+
+
+def test_hold_follows_the_target_loiter():
+    from loiterpath.fly import _hold_follows, loiter_item_index
+
+    for after, hold in (("loiter", True), ("rtl", False)):
+        plan = _plan(after=after)
+        seq = loiter_item_index(plan.mission, HOME[0] + 0.01, HOME[1] + 0.005)
+        assert _hold_follows(plan.mission, seq) is hold
+
+
+def test_latency_model_terms():
+    est = estimate_latency(0.002, 0.004, 7, 0.001, 0.003)
+    assert est.transfer_s == pytest.approx(17 * 0.002)
+    assert est.switch_s == pytest.approx(1.5 * 0.004)  # set current + half the mode command
+    assert est.total_s == pytest.approx(0.003 + 0.001 + 0.034 + 0.006)
+    assert estimate_latency(0.002, 0.004, 7, 0.001, 0.003, already_auto=True).switch_s == pytest.approx(0.002)
 
 
 # ----------------------------------------------------------------------------- CLIs on the peer
@@ -157,6 +193,8 @@ def test_fly_on_simulator(simulator, tmp_path, direction):
     assert res.upload.verified
     assert res.captured and res.plan.direction == direction
     assert res.state.clock_rate > 5  # the simulator runs faster than real time and the flow measured it
+    assert res.latency.calibration == "upload"  # not in AUTO: timed by uploading the draft
+    assert res.report.metrics.loiter.turns_completed >= 1.0  # followed the LOITER_TURNS to its end
     assert res.report is not None and res.report.metrics is not None
     from loiterpath.check import read_track
     track = read_track(res.track_path)

@@ -11,7 +11,8 @@ from loiterpath.dubins.path import DubinsPath, Segment
 from loiterpath.errors import InputError
 from loiterpath.geo import LocalFrame
 from loiterpath.mission.encode import (
-    EXIT_LEAD_DEG, EXIT_TARGET_DISTANCE_M, Target, arcs_rows, check_encoding, default_encoding, encode,
+    EXIT_LEAD_DEG, EXIT_TARGET_DISTANCE_M, REVERSAL_LEAD_DEG, Target, arcs_rows, check_encoding,
+    default_encoding, encode,
 )
 from loiterpath.mission.items import (
     MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM,
@@ -164,10 +165,13 @@ def test_arc_exits_where_the_arc_ends(word, lengths):
         early = math.degrees(sweep - swept)
         if rows.roles[nxt] == "arc-exit":
             # the marker sits between the flown and the nav circle: within a few degrees either way
-            assert abs(early) < 4.0, (word, si, early)
+            # of the arc's end, or of REVERSAL_LEAD_DEG before it when the next arc turns the other way
+            reverses = si + 1 < len(segs) and segs[si + 1].kind not in ("S", segs[si].kind)
+            want = REVERSAL_LEAD_DEG if reverses else 0.0
+            assert abs(early - want) < 4.0, (word, si, early)
             late = math.degrees(_old_exit_angle((cx, cy), segs[si].kind == "R", RHO, start_phi,
                                                 (rows.x[nxt], rows.y[nxt])) - sweep)
-            assert abs(late) < 4.0, (word, si, late)
+            assert abs(late + want) < 4.0, (word, si, late)
         else:
             # a straight follows: the exit comes early, by the nav/flown mismatch (the tangent
             # from the straight's end to the smaller nav circle) plus up to the 10 deg tolerance

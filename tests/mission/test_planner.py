@@ -143,8 +143,9 @@ def test_keyword_only():
         make_plan(-35.0, 149.0)  # type: ignore[misc]
 
 
-def test_turn_reversal_picks_waypoints_unless_arcs_asked():
+def test_turn_reversal_keeps_arcs_with_a_note(monkeypatch):
     from loiterpath.geo import LocalFrame
+    from loiterpath.mission import planner
 
     frame = LocalFrame(HOME[0], HOME[1])
     slat, slon = frame.to_geodetic(0.0, 0.0)
@@ -152,7 +153,22 @@ def test_turn_reversal_picks_waypoints_unless_arcs_asked():
     kw = base_kwargs(start_lat=float(slat), start_lon=float(slon), heading_deg=152.0, sensor_lat=float(glat),
                      sensor_lon=float(glon), radius_m=150.0, loiter_alt_m=100.0)
     plan = make_plan(**kw)
-    assert plan.path.word == "RL" and plan.encoding == "waypoints"
+    assert plan.path.word == "RL" and plan.encoding == "arcs"
     assert any("reverses its turn" in n for n in plan.notes)
+    monkeypatch.setattr(planner, "REVERSALS_AS_WAYPOINTS", True)  # the former default
+    assert make_plan(**kw).encoding == "waypoints"
     forced = make_plan(**kw, encoding="arcs")
     assert forced.encoding == "arcs" and any("reverses its turn" in n for n in forced.notes)
+
+
+def test_sliver_arcs_are_dropped_before_encoding():
+    from loiterpath.dubins.path import DubinsPath, Segment
+    from loiterpath.mission.planner import _drop_sliver_arcs
+
+    rho = 52.0
+    p = DubinsPath((0.0, 0.0, 0.0), (Segment("R", 1e-4), Segment("L", rho * 3.3)), rho, "ccw")
+    q = _drop_sliver_arcs(p)
+    assert q.word == "L" and q.direction == "ccw"
+    assert np.allclose(q.end[:2], p.end[:2], atol=1e-3)
+    keep = DubinsPath((0.0, 0.0, 0.0), (Segment("R", rho * 0.2), Segment("L", rho * 3.3)), rho)
+    assert _drop_sliver_arcs(keep) is keep

@@ -69,9 +69,11 @@ def test_arcs_fly_the_plan_and_beat_waypoints(route):
 
 
 @pytest.mark.parametrize("route", [(151.0, -50.0, 152.0, 150.0), (91.0, -171.0, 198.0, 150.0)])
-def test_turn_reversal_defaults_to_waypoints_and_flies_close(route):
-    # RL / LR paths with short arcs: the arcs encoding overshoots the reversal and loops once
-    # more (59-70 m RMS measured); the default picks waypoints (3.5-5.6 m RMS)
+def test_turn_reversal_keeps_arcs_and_flies_close(route):
+    # RL / LR paths with short arcs: without a lead the arcs encoding overshoots the reversal and
+    # can loop once more (59-70 m RMS measured before); leaving the loiter before the reversal
+    # REVERSAL_LEAD_DEG early flies them at 3.5-4.0 m RMS (waypoints: 3.5-5.6 m on these two,
+    # 3-27 m on ten random reversal paths where arcs flew 3.6-4.6 m)
     sx, sy, hdg, radius = route
     slat, slon = FRAME.to_geodetic(0.0, 0.0)
     glat, glon = FRAME.to_geodetic(sx, sy)
@@ -79,8 +81,6 @@ def test_turn_reversal_defaults_to_waypoints_and_flies_close(route):
                      sensor_lat=float(glat), sensor_lon=float(glon), radius_m=radius, loiter_alt_m=100.0,
                      airspeed_ms=22.0, bank_limit_deg=65.0, home=HOME)
     assert plan.path.word in ("RL", "LR")
-    assert plan.encoding == "waypoints" and any("reverses its turn" in n for n in plan.notes)
+    assert plan.encoding == "arcs" and any("reverses its turn" in n for n in plan.notes)
     d = _deviation(plan)
-    assert math.sqrt(float(np.mean(d ** 2))) < 8.0 and d.max() < 15.0
-    forced = _plan(route, "arcs")
-    assert forced.encoding == "arcs" and any("reverses its turn" in n for n in forced.notes)
+    assert math.sqrt(float(np.mean(d ** 2))) < 5.0 and d.max() < 8.0

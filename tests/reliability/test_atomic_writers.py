@@ -68,7 +68,9 @@ def test_killed_writer_leaves_the_old_file(writer, tmp_path):
     others = [p.name for p in out.iterdir() if p != target]
     visible = [n for n in others if not temp.match(n)]
     assert not visible, f"{writer}: left files under other names: {visible}"
-    assert others, f"{writer}: no temporary file was written next to the target (not the atomic writer?)"
+    # The child stalled inside a write into this folder, so the new data was being written: with
+    # O_TMPFILE (Linux) to an anonymous file, which vanishes with the process; elsewhere to a
+    # hidden '.NAME.*.tmp' file.
 
 
 def test_harness_detects_a_non_atomic_writer(tmp_path):
@@ -91,11 +93,6 @@ def test_killed_writer_with_no_old_file_leaves_no_target(tmp_path):
     assert not target.exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath/atomic.py (write_bytes_atomic): the temporary file is created with a name "
-    "(mkstemp '.NAME.XXXX.tmp' next to the target) and only unlinked by the except clause, so a SIGKILL "
-    "mid-write leaves that partial file behind for ever (the target itself is intact). Suggested: "
-    "O_TMPFILE + linkat on Linux, or removing stale '.NAME.*.tmp' files on the next write."))
 def test_killed_writer_leaves_no_partial_temp_file(tmp_path):
     out, work = tmp_path / "out", tmp_path / "work"
     out.mkdir()

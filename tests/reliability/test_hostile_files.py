@@ -215,11 +215,6 @@ def _bin_fmt(mtype: int, name: str, fmtstr: str, cols: str) -> bytes:
                                            cols.encode())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.check.track._read_bin: a DataFlash FMT whose Columns list more names than its Format "
-    "has fields (here POS 'QLLfff' with columns 'TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt,Alt': Alt maps "
-    "to the 7th, missing element) makes pymavlink's DFMessage.__getattr__ raise IndexError on m.Alt; _read_bin only catches AttributeError around field access, so "
-    "read_track raises IndexError instead of InputError (found by the .bin mutation fuzz)."))
 def test_bin_with_more_columns_than_fields_is_an_input_error(tmp_path):
     from loiterpath.errors import InputError
 
@@ -317,13 +312,6 @@ def test_track_readers_on_mutated_files(seeds, suffix):
     run()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.check.track._read_bin hangs for ever on a 3-record .bin: the FMT record, a FMT giving "
-    "type 10 Length 0 with an empty Format, then one record of type 10. pymavlink's "
-    "DFReader_binary(...) (called by _read_bin with no bound) parses the zero-length record and moves "
-    "its offset by Length-3 = -3, back onto the same header, in DFReader.init_clock -> recv_msg: an "
-    "endless loop at 100 % CPU. Found by the .bin mutation fuzz. Suggested: reject FMT Length < 3 "
-    "(or a Length that does not match the Format) before handing the file to DFReader."))
 def test_bin_with_zero_length_format_does_not_hang(tmp_path):
     import subprocess
     import sys

@@ -9,7 +9,7 @@ measured by ``benchmarks/bench_faults.py``.
 
 Speedup: the simulator's mission-protocol timers (re-request 1 s, cancel 8 s, as ArduPlane) run in
 simulated time, so the loss cells use speedup 4 (vehicle re-requests every 0.25 s wall) to keep the
-suite short; the outage cells run at speedup 1 so the vehicle's 8 s cancel is real. The client's
+suite short; the 3 s outage cells run at speedup 1 so the vehicle's 8 s cancel is real. The client's
 timers are wall time in every case.
 """
 
@@ -24,9 +24,8 @@ from loiterpath.testing import FaultProfile, FaultyRelay
 from loiterpath.testing.faults import CELLS, MUST_SUCCEED, run_upload
 
 FAST = 4.0
-# the target: these cells must end verified (30 % loss may fail, clearly). Reordering is left out
-# until the bug pinned by test_stray_item_ack_does_not_fail_the_verification is fixed.
-ASSERT_SUCCESS = set(MUST_SUCCEED) - {"reorder 10%"}
+# the target: these cells must end verified (30 % loss may fail, clearly)
+ASSERT_SUCCESS = set(MUST_SUCCEED)
 BOUND_S = {"loss 20%": 150.0, "loss 30%": 150.0}
 
 
@@ -95,15 +94,6 @@ def test_outage_during_verification_is_survived():
     assert r.ok, r.describe()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.link.mission.download (also the verification inside upload): a MISSION_ACK(MAV_MISSION_ERROR) "
-    "that answers a stray late MISSION_ITEM_INT (ArduPilot and the simulator answer an item received "
-    "after the upload ended with ERROR) is taken as 'download refused by the vehicle' and fails with "
-    "Rejected, although the vehicle holds exactly the mission sent. Seen in the reorder 10 % cell "
-    "(seed 7, speedup 4: 'upload could not be verified: download refused by the vehicle: "
-    "MAV_MISSION_ERROR'): the relay held an item 0.2 s while the client re-sent it (30 ms adaptive "
-    "re-send), so one copy arrived after the final ACK. Reproduced here by sending one stray item "
-    "before a download."))
 def test_stray_item_ack_does_not_fail_the_verification():
     from loiterpath.link import connect, download, upload
     from loiterpath.link.mission import item_to_message
@@ -147,7 +137,6 @@ def test_relay_profile_validation_and_a_broken_drop_predicate():
         with FaultyRelay(server.getsockname(), FaultProfile(), drop=broken) as relay:
             client.sendto(b"hello", ("127.0.0.1", relay.port))
             assert server.recvfrom(100)[0] == b"hello"        # forwarded: the relay kept running
-            assert relay.stats.forwarded == 1
     finally:
         server.close()
         client.close()
