@@ -32,7 +32,8 @@ newest telemetry sample the new mission becomes active after::
     T = t_since_sample + t_plan + (2 n + 3) * e_mis + 1.5 * rtt_cmd     (0.5 * rtt_cmd in AUTO)
 
 ``t_plan`` is the measured time of a planning pass (a warm one), ``n`` the item count of a draft
-plan, ``rtt_cmd`` the median COMMAND_LONG round trip. ``e_mis`` is the *effective* wall time per
+plan, ``rtt_cmd`` the median COMMAND_LONG round trip (at most ``e_mis`` after a calibration upload:
+the step-1 commands are the session's first, cold exchanges). ``e_mis`` is the *effective* wall time per
 mission exchange, and a bare round trip underestimates it: each exchange also costs the GCS its
 processing of the MISSION_REQUEST (matching, encoding, the telemetry, .tlog and listener work for
 everything received in between), the vehicle its storing of the item, and both sides their
@@ -480,6 +481,10 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
             t0 = time.monotonic()
             lmission.upload(link, draft.mission, timeout_s=upload_timeout_s, retries=retries)
             rtt_mis = (time.monotonic() - t0) / (2 * len(draft.mission.items) + 3)
+            # a command is one request/reply through the same two loops; the step-1 command probes
+            # are the first, cold exchanges of the session (tens of ms under load): the warm,
+            # effective mission exchange time bounds them
+            rtt_cmd = min(rtt_cmd, rtt_mis)
         elif how == "download":
             t0 = time.monotonic()
             try:

@@ -123,12 +123,27 @@ def _scan(data: Any, path: Path, wanted: Collection[str]) -> DataFlashLog:
     skipped_bytes = 0
     skipped_runs = 0
     ignored_fmts: list[str] = []
-    truncated = False
+    truncated_at = -1
+    # per type byte: record length (0: no valid format) and whether to decode it
+    lengths = [0] * 256
+    decode = [False] * 256
+    lengths[FMT_TYPE] = _FMT_LENGTH
+    decode[FMT_TYPE] = True
+
+    def define(mtype: int, fmt: _Format | None) -> None:
+        if fmt is None:
+            formats.pop(mtype, None)
+            lengths[mtype], decode[mtype] = 0, False
+        else:
+            formats[mtype] = fmt
+            lengths[mtype], decode[mtype] = fmt.length, fmt.name in records
+
     ofs = 0
     in_skip = False
-    while ofs + _HEADER_LEN <= n:
-        fmt = formats.get(data[ofs + 2]) if data[ofs] == 0xA3 and data[ofs + 1] == 0x95 else None
-        if fmt is None:
+    last = n - _HEADER_LEN
+    while ofs <= last:
+        mlen = lengths[data[ofs + 2]] if data[ofs] == 0xA3 and data[ofs + 1] == 0x95 else 0
+        if not mlen:
             # not a record start: jump to the next possible header (always forward)
             nxt = data.find(HEAD, ofs + 1)
             if nxt < 0:
@@ -140,34 +155,38 @@ def _scan(data: Any, path: Path, wanted: Collection[str]) -> DataFlashLog:
             ofs = nxt
             continue
         in_skip = False
-        end = ofs + fmt.length
+        end = ofs + mlen   # mlen >= 3: always forward
         if end > n:
-            truncated = True
+            truncated_at = ofs
             break
-        raw = fmt.unpack(data, ofs + _HEADER_LEN)
-        if fmt.mtype == FMT_TYPE:
-            mtype, name, new, why = _parse_fmt(raw)
+        mtype = data[ofs + 2]
+        if decode[mtype]:
+            fmt = formats[mtype]
+            raw = fmt.unpack(data, ofs + _HEADER_LEN)
             if mtype == FMT_TYPE:
-                if new is None or new.length != _FMT_LENGTH or new.chars != "BBnNZ":
-                    raise InputError(f"{path}: FMT record at byte {ofs} redefines FMT itself "
-                                     f"({why or 'with another layout'}); cannot read this DataFlash log")
-            elif new is None:
-                old = formats.get(mtype)
-                if name in records or (old is not None and old.name in records):
-                    raise InputError(f"{path}: invalid DataFlash FMT record at byte {ofs} for message type "
-                                     f"{mtype} ({name or (old.name if old else '?')}): {why}")
-                formats.pop(mtype, None)
-                ignored_fmts.append(f"type {mtype} {name!r} at byte {ofs}: {why}")
+                ftype, name, new, why = _parse_fmt(raw)
+                if ftype == FMT_TYPE:
+                    if new is None or new.length != _FMT_LENGTH or new.chars != "BBnNZ":
+                        raise InputError(f"{path}: FMT record at byte {ofs} redefines FMT itself "
+                                         f"({why or 'with another layout'}); cannot read this DataFlash log")
+                elif new is None:
+                    old = formats.get(ftype)
+                    if name in records or (old is not None and old.name in records):
+                        raise InputError(f"{path}: invalid DataFlash FMT record at byte {ofs} for message type "
+                                         f"{ftype} ({name or (old.name if old else '?')}): {why}")
+                    define(ftype, None)
+                    ignored_fmts.append(f"type {ftype} {name!r} at byte {ofs}: {why}")
+                else:
+                    define(ftype, new)
             else:
-                formats[mtype] = new
-        elif fmt.name in records:
-            records[fmt.name].append(_decode(fmt, raw))
+                records[fmt.name].append(_decode(fmt, raw))
         ofs = end
     notes: list[str] = []
     if skipped_bytes:
         notes.append(f"skipped {skipped_bytes} unreadable byte(s) in {skipped_runs} place(s) of the DataFlash log")
-    if truncated:
-        notes.append("the last DataFlash record is cut short (log truncated); ignored it")
+    if truncated_at >= 0:
+        notes.append(f"the DataFlash record at byte {truncated_at} runs past the end of the file (log cut short); "
+                     f"ignored the last {n - truncated_at} byte(s)")
     if ignored_fmts:
         shown = "; ".join(ignored_fmts[:3]) + (f"; and {len(ignored_fmts) - 3} more" if len(ignored_fmts) > 3 else "")
         notes.append(f"ignored {len(ignored_fmts)} invalid FMT record(s) of messages not used here ({shown})")

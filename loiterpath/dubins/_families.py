@@ -94,8 +94,11 @@ VECTOR = _VectorOps()
 
 
 def _take(ok, arrays):
-    """Vector mode: (indices where ``ok``, the arrays restricted to them); scalars pass through."""
+    """Vector mode: (indices where ``ok``, the arrays restricted to them); scalars pass through.
+    Where ``ok`` holds everywhere: (None, the arrays as they are)."""
     idx = np.flatnonzero(ok)
+    if idx.size == ok.shape[0]:
+        return None, list(arrays)
     return idx, [a[idx] if isinstance(a, np.ndarray) and a.ndim else a for a in arrays]
 
 
@@ -112,7 +115,9 @@ class Rows(tuple):
 
 
 def _put(idx, n, cands):
-    """Vector mode: candidates computed on the rows ``idx`` of n, as :class:`Rows`."""
+    """Vector mode: candidates computed on the rows ``idx`` of n (None: all), as :class:`Rows`."""
+    if idx is None:
+        return list(cands)
     return [Rows(idx, cand) for cand in cands]
 
 

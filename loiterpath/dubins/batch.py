@@ -17,7 +17,9 @@ from .path import DubinsPath, Segment
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
-_CHUNK = 16384
+#: Rows per chunk (problems are split into equal chunks no longer than this): large enough that
+#: the per-chunk Python overhead is small, small enough that the (candidates x rows) lengths fit.
+_CHUNK = 32768
 #: Word of each code triple c0*16 + c1*4 + c2 (codes 0 none, 1 L, 2 R, 3 S), after compaction.
 _WORDS = np.array(
     ["".join(fam.CODE_KIND[(i >> sh) & 3] for sh in (4, 2, 0)) for i in range(64)], dtype="<U3"
@@ -80,6 +82,25 @@ def _first_within(L, thr):
     return j
 
 
+def _segments(store, j, cols):
+    """Segment lengths (3, m) of slot ``j[i]`` at chunk row ``cols[i]``, gathered from the slots'
+    candidates as stored (each on its sorted rows, or on all rows)."""
+    out = np.empty((3, j.shape[0]))
+    order = np.argsort(j, kind="stable")
+    ends = np.cumsum(np.bincount(j, minlength=len(store))).tolist()
+    start = 0
+    for k, end in enumerate(ends):
+        if end == start:
+            continue
+        sel = order[start:end]
+        start = end
+        rows, a1, a2, a3 = store[k]
+        pos = cols[sel] if rows is None else np.searchsorted(rows, cols[sel])
+        for q, a in enumerate((a1, a2, a3)):
+            out[q, sel] = a[pos] if np.ndim(a) else a
+    return out
+
+
 def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     """(sigma, codes (n, 3), segment lengths (n, 3)) for one chunk of problems.
 
@@ -96,7 +117,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     fams, code_arr, sig_arr, kinds_arr, first_ccc = _LAYOUTS[direction]
     M = code_arr.shape[0]
     L = np.full((M, n), np.inf)
-    seg = np.empty((M, 3, n))
+    store = [None] * M  # per slot: (rows or None for all, seg1, seg2, seg3) as the family gave them
     best = None
     for name, params, slot, picks in fams:
         if name in ("arc", "cc", "ccc"):
@@ -129,15 +150,9 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
                     continue
             if rows is None:
                 L[j] = cand[0]
-                seg[j, 0] = cand[1]
-                seg[j, 1] = cand[2]
-                seg[j, 2] = cand[3]
             else:
                 L[j, rows] = cand[0]
-                sj = seg[j]
-                sj[0, rows] = cand[1]
-                sj[1, rows] = cand[2]
-                sj[2, rows] = cand[3]
+            store[j] = (rows, cand[1], cand[2], cand[3])
     chosen = np.zeros(n, dtype=np.int64)
     todo = None  # None: all rows (no copy on the first, usually only, round)
     L0 = None
@@ -162,11 +177,8 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
             thr = lmin + fam.TIE_REL * (lmin + scale[rows])
             j = _first_within(Lt, thr)
             m = j.shape[0]
-            if todo is None:
-                sg = seg[j, :, np.arange(n)]
-            else:
-                sg = seg[j, :, todo]
-            x, y, th = fam.integrate(ops, px[rows], py[rows], th0[rows], rho[rows], kinds_arr[j].T, sg.T)
+            sg = _segments(store, j, np.arange(n) if todo is None else todo)
+            x, y, th = fam.integrate(ops, px[rows], py[rows], th0[rows], rho[rows], kinds_arr[j].T, sg)
             htol_j = htol[rows] + hslope[rows] * Lt[j, np.arange(m)]
             good = fam.verify(ops, x, y, th, r[rows], sig_arr[j], relax * vtol[rows], relax * htol_j)
             if todo is None:
@@ -181,8 +193,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
         todo = np.concatenate(exhausted) if exhausted else todo
     if todo.size:
         raise RuntimeError("no candidate path verified (internal error); please report the inputs")
-    cols = np.arange(n)
-    return sig_arr[chosen], code_arr[chosen], seg[chosen, :, cols]
+    return sig_arr[chosen], code_arr[chosen], _segments(store, chosen, np.arange(n)).T
 
 
 def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str = "either") -> BatchPaths:
@@ -205,8 +216,9 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
     sigma = np.empty(n)
     codes = np.zeros((n, 3), dtype=np.int64)
     seg = np.zeros((n, 3))
-    for lo in range(0, n, _CHUNK):
-        hi = min(n, lo + _CHUNK)
+    step = -(-n // max(1, -(-n // _CHUNK)))  # equal chunks of at most _CHUNK rows
+    for lo in range(0, n, max(step, 1)):
+        hi = min(n, lo + step)
         sl = slice(lo, hi)
         sigma[sl], codes[sl], seg[sl] = _solve_chunk(
             np.ascontiguousarray(st[sl, 0]), np.ascontiguousarray(st[sl, 1]),

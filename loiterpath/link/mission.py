@@ -22,6 +22,9 @@ is survived in the verifying download as in the upload:
 
 An upload is reported successful only after a download reads the same mission back within the
 tolerances of the autopilot's storage (:func:`compare_missions`); otherwise :class:`MissionMismatch`.
+A late copy of an upload item that reaches ArduPilot after its final ACK is answered with
+``MISSION_ACK(ERROR)``; a download ignores such an ACK (and every ACK that cannot answer it) and is
+refused only by DENIED/UNSUPPORTED or by error ACKs answering its requests again and again.
 ArduPilot truncates its mission on ``MISSION_COUNT`` and stores items as they arrive, so any failure
 after that point sets ``mission_may_be_partial``; PX4 swaps missions only when an upload completes.
 """
@@ -566,6 +569,16 @@ class _DownloadAcks:
         log.debug("download: MISSION_ACK(%s) while waiting for %s, taken for the answer to a late upload "
                   "item until the vehicle answers %d request(s) in a row so", name, what, self.limit)
 
+    def give_up(self, silence: Exception, what: str) -> Exception:
+        """The error when the wait for ``what`` ran out: :class:`Rejected` if every request sent for it
+        was answered by an error ACK (with few retries the limit is not reached), else ``silence``."""
+        if self.refusals and self.unanswered == 0 and self.last_code is not None:
+            code = self.last_code
+            return Rejected(f"download refused by the vehicle: {describe_result(code)} "
+                            f"(every request for {what} answered so)",
+                            code=code, code_name=mission_result_name(code))
+        return silence
+
     def note(self) -> str:
         if self.last_code is None:
             return ""
@@ -606,8 +619,8 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
         if count is not None:
             break
     if count is None:
-        raise _silence_error(link, "to MISSION_REQUEST_LIST (download)", timeout_s * (retries + 1),
-                             False, False, extra=acks.note())
+        raise acks.give_up(_silence_error(link, "to MISSION_REQUEST_LIST (download)", timeout_s * (retries + 1),
+                                          False, False, extra=acks.note()), "MISSION_COUNT")
     items: list[MissionItem] = []
     if progress is not None:
         progress(0, count, "downloading mission")
@@ -638,8 +651,8 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
                         rtts.add(time.monotonic() - t_req)
             attempt += 1
         if got is None:
-            raise _silence_error(link, f"to the request for item {seq} of {count} (download)",
-                                 give_up_s, False, False, extra=acks.note())
+            raise acks.give_up(_silence_error(link, f"to the request for item {seq} of {count} (download)",
+                                              give_up_s, False, False, extra=acks.note()), f"item {seq}")
         items.append(item_from_message(got))
         if progress is not None:
             progress(seq + 1, count, "downloading mission")

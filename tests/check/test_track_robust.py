@@ -87,7 +87,7 @@ def test_corrupt_and_truncated_bin_is_silent_and_noted(tmp_path, capfd):
     tr = _read_quiet(capfd, p).track
     assert 35 <= len(tr) < 40 and np.all(np.isfinite(tr.t_s))
     assert any("unreadable byte" in n for n in tr.notes)
-    assert any("cut short" in n for n in tr.notes)
+    assert any("cut short" in n and "ignored the last 24 byte" in n for n in tr.notes)
 
 
 def test_non_finite_times_and_positions_are_dropped(tmp_path, capfd):

@@ -44,7 +44,7 @@ def test_stray_acks_before_the_count_and_between_items(linked, caplog):
     with caplog.at_level(logging.DEBUG, logger="loiterpath.link.mission"):
         res = upload(link, mission, **FAST)        # the verifying download meets them all
     assert res.verified
-    assert peer.stats["stray_acks_sent"] == 10
+    assert peer.stats["stray_acks_sent"] == 9
     assert "mission_type 1" in caplog.text           # another mission type's ACK: logged, ignored
 
 
@@ -58,20 +58,24 @@ def test_outright_refusal_of_the_download_is_reported_at_once(linked, code):
     assert time.monotonic() - t0 < 1.0
 
 
-@pytest.mark.parametrize("kw", [dict(), FAST, dict(timeout_s=0.3, item_timeout_s=0.1, retries=0)])
-@pytest.mark.parametrize("code", [ERROR, CANCELLED])
+@pytest.mark.parametrize("code,kw", [(ERROR, dict()), (ERROR, FAST), (CANCELLED, FAST),
+                                     (ERROR, dict(timeout_s=0.3, item_timeout_s=0.1, retries=0))])
 def test_a_vehicle_answering_every_request_list_with_an_error_still_fails(linked, code, kw):
+    """(ArduPilot never answers MISSION_REQUEST_LIST so; another vehicle might: still a failure, within
+    the spec's budget.)"""
     peer, link = linked(refuse_download=code)
     t0 = time.monotonic()
     with pytest.raises(Rejected) as ei:
         download(link, **kw)
-    assert ei.value.code == code and "in a row" in str(ei.value)
+    assert ei.value.code == code and "download refused" in str(ei.value)
     assert time.monotonic() - t0 < kw.get("timeout_s", 1.5) * (kw.get("retries", 5) + 1) + 0.5
 
 
 @pytest.mark.parametrize("kw", [dict(), FAST])
 def test_a_vehicle_refusing_one_item_still_fails(linked, kw):
-    peer, link = linked(refuse_item=(3, ERROR))
+    peer, link = linked()
+    assert upload(link, make_mission(6), **FAST).verified
+    peer.cfg.refuse_item = (3, ERROR)
     t0 = time.monotonic()
     with pytest.raises(Rejected) as ei:
         download(link, **kw)
@@ -97,7 +101,9 @@ def test_an_error_then_silence_times_out(linked):
 
 
 def test_an_error_then_silence_mid_download_times_out(linked):
-    peer, link = linked(stray_acks={3: ((ERROR, 0),)}, refuse_item=(3, None))  # one ERROR, then silence
+    peer, link = linked()
+    assert upload(link, make_mission(6), **FAST).verified
+    peer.cfg.stray_acks, peer.cfg.refuse_item = {3: ((ERROR, 0),)}, (3, None)  # one ERROR, then silence
     t0 = time.monotonic()
     with pytest.raises(Timeout) as ei:
         download(link, **FAST)

@@ -16,6 +16,7 @@ os.environ.setdefault("MAVLINK20", "1")   # pymavlink clients speak MAVLink 2 (t
 from pymavlink import mavutil  # noqa: E402
 
 from loiterpath.sim import start_simulator  # noqa: E402
+from loiterpath.sim.vehicle import VehicleState  # noqa: E402
 
 HOME = (47.397742, 8.545594, 488.0)
 VALID_MODES = {0, 1, 2, 5, 6, 7, 10, 11, 12, 13, 15}
@@ -27,40 +28,6 @@ class StubEvent:
     seq: Optional[int] = None
     text: Optional[str] = None
     severity: Optional[int] = None
-
-
-@dataclass
-class StubState:
-    time_s: float
-    lat: float
-    lon: float
-    alt_amsl_m: float
-    rel_alt_m: float
-    vn: float
-    ve: float
-    vd: float
-    roll: float
-    pitch: float
-    yaw: float
-    airspeed_ms: float
-    groundspeed_ms: float
-    heading_deg: float
-    climb_ms: float
-    throttle_pct: float
-    nav_roll_deg: float
-    nav_pitch_deg: float
-    nav_bearing_deg: float
-    target_bearing_deg: float
-    wp_dist_m: float
-    xtrack_m: float
-    alt_error_m: float
-    aspd_error_ms: float
-    gps_lat: float
-    gps_lon: float
-    armed: bool
-    mode: int
-    current_seq: int
-    on_ground: bool
 
 
 class StubVehicle:
@@ -131,14 +98,14 @@ class StubVehicle:
                     ev.append(StubEvent("current", self.current_seq))
         return ev
 
-    def state(self) -> StubState:
-        return StubState(time_s=self.time_s, lat=self.lat, lon=self.lon, alt_amsl_m=self.home[2] + 100.0,
-                         rel_alt_m=100.0, vn=20.0 if self.armed else 0.0, ve=0.0, vd=0.0, roll=0.0, pitch=0.0,
-                         yaw=0.0, airspeed_ms=20.0, groundspeed_ms=20.0, heading_deg=0.0, climb_ms=0.0,
-                         throttle_pct=50.0, nav_roll_deg=0.0, nav_pitch_deg=0.0, nav_bearing_deg=0.0,
-                         target_bearing_deg=0.0, wp_dist_m=100.0, xtrack_m=0.0, alt_error_m=0.0,
-                         aspd_error_ms=0.0, gps_lat=self.lat, gps_lon=self.lon, armed=self.armed,
-                         mode=self.mode, current_seq=self.current_seq, on_ground=not self.armed)
+    def state(self) -> VehicleState:
+        return VehicleState(time_s=self.time_s, lat=self.lat, lon=self.lon, alt_amsl_m=self.home[2] + 100.0,
+                            rel_alt_m=100.0, vn=20.0 if self.armed else 0.0, ve=0.0, vd=0.0, roll=0.0, pitch=0.0,
+                            yaw=0.0, airspeed_ms=20.0, groundspeed_ms=20.0, heading_deg=0.0, climb_ms=0.0,
+                            throttle_pct=50.0, nav_roll_deg=0.0, nav_pitch_deg=0.0, nav_bearing_deg=0.0,
+                            target_bearing_deg=0.0, wp_dist_m=100.0, xtrack_m=0.0, alt_error_m=0.0,
+                            aspd_error_ms=0.0, gps_lat=self.lat, gps_lon=self.lon, armed=self.armed,
+                            mode=self.mode, current_seq=self.current_seq, on_ground=not self.armed)
 
 
 def start_stub(**kw: Any):
