@@ -56,12 +56,15 @@ def problems(column: int, n: int, rng: np.random.Generator):
     return starts, centers, r, rho
 
 
+CLOCK = time.perf_counter  # --cpu: time.process_time (this process's CPU time, less load-sensitive)
+
+
 def best_time(fn, repeats: int) -> float:
     best = math.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = CLOCK()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, CLOCK() - t)
     return best
 
 
@@ -75,7 +78,12 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer problems and repeats (a few seconds)")
     ap.add_argument("--no-pin", action="store_true", help="do not pin the process to one CPU")
     ap.add_argument("--seed", type=int, default=2020)
+    ap.add_argument("--cpu", action="store_true", help="time with process CPU time instead of wall clock")
+    ap.add_argument("--large", type=int, default=100000, metavar="N",
+                    help="also time one batch call of N problems (all columns mixed; 0: skip)")
     args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.process_time if args.cpu else time.perf_counter
 
     if not args.no_pin and hasattr(os, "sched_setaffinity"):
         cpu = min(os.sched_getaffinity(0))
@@ -89,7 +97,8 @@ def main(argv=None) -> int:
     print(f"loiterpath solver benchmark ({pinned}; load average {os.getloadavg()[0]:.2f}; "
           f"numpy {np.__version__}; python {sys.version.split()[0]})")
     print(f"problems per column: scalar {n_scalar}, batch {n_batch}, DBM(360) {n_dbm}; best of {repeats} "
-          f"interleaved repeats; direction 'either'; times in microseconds per problem\n")
+          f"interleaved repeats; direction 'either'; times in microseconds per problem "
+          f"({'CPU' if args.cpu else 'wall-clock'} time)\n")
     head = (f"{'d_m':>8} | {'scalar':>9} {'batch':>9} {'DBM(360)':>9} | {'DBM/batch':>9} {'DBM/scalar':>10} | "
             f"{'paper analytic':>14} {'paper DBM(360)':>14} {'paper ratio':>11} | {'DBM > exact':>11}")
     print(head)
@@ -133,6 +142,11 @@ def main(argv=None) -> int:
     td = np.mean([row[3] for row in rows])
     print(f"DBM(360) evaluates 2 x 360 arrival poses per problem: {td / 720 * 1e9:.0f} ns per config-to-config "
           f"solution (six words each)")
+    if args.large:
+        parts = [problems(col, -(-args.large // len(COLUMNS)), rng) for col in range(len(COLUMNS))]
+        big = [np.concatenate([p[k] for p in parts])[:args.large] for k in range(4)]
+        t_big = best_time(lambda: shortest_paths_to_circle(*big, "either"), max(1, repeats // 2)) / args.large
+        print(f"batch, one call of N = {args.large} (the five columns mixed): {t_big * 1e6:.2f} us/problem")
     print(f"targets: batch ~1 us/problem (measured {tb * 1e6:.2f}), DBM/batch >= 700 (measured {ratio_b:.0f}); "
           f"scalar ~20 us (measured {ts * 1e6:.1f}), DBM/scalar >= 35 (measured {ratio_s:.1f})")
     return 0

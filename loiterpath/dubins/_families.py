@@ -14,7 +14,9 @@ circulation ``sigma`` is +1 for "ccw", -1 for "cw". An arc of turn ``s`` ends on
 A family function returns a list of candidates ``(length, seg1, seg2, seg3)``: segment lengths in
 metres in flight order for the family's fixed word (zeros where a piece vanishes) and the total
 length, ``inf`` where the candidate does not exist. All candidates returned as finite are real paths
-from the start to the circle; the solver keeps the shortest one that verifies.
+from the start to the circle; the solver keeps the shortest one that verifies. In vector mode a
+family may compute a candidate on a subset of its rows only: it then returns it as :class:`Rows`
+(the candidate's arrays hold those rows, in order; elsewhere it does not exist).
 """
 
 from __future__ import annotations
@@ -119,16 +121,6 @@ def _put(idx, n, cands):
     if idx is None:
         return list(cands)
     return [Rows(idx, cand) for cand in cands]
-
-
-def full_rows(cand, n):
-    """Vector mode: a candidate as n-row arrays (inf / 0 off its rows)."""
-    if not isinstance(cand, Rows):
-        return cand
-    full = [np.full(n, INF)] + [np.zeros(n) for _ in cand[1:]]
-    for arr, vals in zip(full, cand):
-        arr[cand.idx] = vals
-    return tuple(full)
 
 
 def arc_angle(ops, s, ax, ay, bx, by, snap):

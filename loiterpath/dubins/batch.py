@@ -73,6 +73,8 @@ _LAYOUTS = {key: _layout(key) for key in _SIGMAS}
 def _first_within(L, thr):
     """Per column, the first row of ``L`` (M, n) that is <= ``thr`` (n,): np.argmax(L <= thr,
     axis=0), as a scan over rows (contiguous, several times faster than the strided argmax)."""
+    if L.shape[1] < 2048:  # few columns: the scan's per-row overhead is not worth it
+        return np.argmax(L <= thr, axis=0)
     M = L.shape[0]
     j = np.zeros(L.shape[1], dtype=np.int64)
     hit = np.empty(L.shape[1], dtype=bool)
@@ -104,8 +106,11 @@ def _segments(store, j, cols):
 def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     """(sigma, codes (n, 3), segment lengths (n, 3)) for one chunk of problems.
 
-    Every candidate has a fixed slot (plan order); a family evaluated on a subset of the rows
-    writes only those rows. Slots left at inf are never chosen, so their segments stay unset."""
+    Every candidate has a fixed slot (plan order) in the lengths L (M, n), inf where it does not
+    exist; a family evaluated on a subset of the rows fills only those. Segment lengths are kept as
+    the families returned them and gathered for the chosen slots only (a slot at inf is never
+    chosen). Families that no row needs are skipped, CCC included (pruned where a candidate no
+    longer than pi*rho is known)."""
     ops = fam.VECTOR
     n = x0.shape[0]
     px = x0 - cx

@@ -549,7 +549,8 @@ class _DownloadAcks:
             log.debug("download: ignoring MISSION_ACK(%s) of mission_type %d", name, mission_type)
             return
         if code in (MAV_MISSION_ACCEPTED, MAV_MISSION_INVALID_SEQUENCE):
-            log.debug("download: ignoring MISSION_ACK(%s), a stale acknowledgement of an earlier operation", name)
+            log.debug("download: ignoring MISSION_ACK(%s), a stale acknowledgement of an earlier operation",
+                      name)
             return
         if code in (MAV_MISSION_DENIED, MAV_MISSION_UNSUPPORTED):
             raise Rejected(f"download refused by the vehicle: {describe_result(code)}"
@@ -582,7 +583,8 @@ class _DownloadAcks:
     def note(self) -> str:
         if self.last_code is None:
             return ""
-        return f"; MISSION_ACK({mission_result_name(self.last_code)}) seen and taken for a stray item's answer"
+        name = mission_result_name(self.last_code)
+        return f"; MISSION_ACK({name}) seen and taken for a stray item's answer"
 
 
 def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25, retries: int = 5,
@@ -619,8 +621,9 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
         if count is not None:
             break
     if count is None:
-        raise acks.give_up(_silence_error(link, "to MISSION_REQUEST_LIST (download)", timeout_s * (retries + 1),
-                                          False, False, extra=acks.note()), "MISSION_COUNT")
+        silence = _silence_error(link, "to MISSION_REQUEST_LIST (download)", timeout_s * (retries + 1),
+                                 False, False, extra=acks.note())
+        raise acks.give_up(silence, "MISSION_COUNT")
     items: list[MissionItem] = []
     if progress is not None:
         progress(0, count, "downloading mission")
@@ -651,8 +654,9 @@ def download(link: Link, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25
                         rtts.add(time.monotonic() - t_req)
             attempt += 1
         if got is None:
-            raise acks.give_up(_silence_error(link, f"to the request for item {seq} of {count} (download)",
-                                              give_up_s, False, False, extra=acks.note()), f"item {seq}")
+            silence = _silence_error(link, f"to the request for item {seq} of {count} (download)",
+                                     give_up_s, False, False, extra=acks.note())
+            raise acks.give_up(silence, f"item {seq}")
         items.append(item_from_message(got))
         if progress is not None:
             progress(seq + 1, count, "downloading mission")

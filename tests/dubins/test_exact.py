@@ -364,3 +364,30 @@ def test_reference_rejects_lsr_short_of_tangency(e):
         assert math.hypot(end[0] - goal[0], end[1] - goal[1]) <= 1e-13 * rho
     assert c2c_length((0.0, 0.0, 0.0), goal, rho) == pytest.approx(
         min(sum(lens) for _, lens in c2c_words((0.0, 0.0, 0.0), goal, rho)), rel=1e-15)
+
+
+# ------------------------------------------------------------------------------- bit for bit
+
+@pytest.mark.parametrize("ratio,where", REGIMES)
+def test_batch_and_scalar_agree_bit_for_bit(ratio, where):
+    """The two solvers run the same formulas in the same order: identical floats, words and
+    directions; and the scalar solver's path is the object DubinsPath(...) itself would build."""
+    from loiterpath.dubins import DubinsPath, Segment
+
+    suite = random_suite(ratio, where, 60, 4242 + 7 * RATIO_REGIMES.index(ratio) + START_REGIMES.index(where))
+    starts = np.array([p["start"] for p in suite])
+    centers = np.array([p["center"] for p in suite])
+    radii = np.array([p["radius"] for p in suite])
+    rhos = np.array([p["turn_radius"] for p in suite])
+    for direction in ("cw", "ccw", "either"):
+        batch = shortest_paths_to_circle(starts, centers, radii, rhos, direction)
+        for i, p in enumerate(suite):
+            one = shortest_path_to_circle(p["start"], p["center"], p["radius"], p["turn_radius"], direction)
+            segs = [s.length for s in one.segments]
+            assert list(batch.segment_lengths[i][: len(segs)]) == segs, (i, direction)
+            assert not batch.segment_lengths[i][len(segs):].any()
+            assert batch.word[i] == one.word and batch.direction[i] == one.direction
+            built = DubinsPath(start=one.start, segments=tuple(Segment(s.kind, s.length) for s in one.segments),
+                               turn_radius=one.turn_radius, direction=one.direction)
+            assert built == one and built.junctions == one.junctions and built.end == one.end
+            assert batch.path(i) == one and batch.path(i).junctions == one.junctions

@@ -49,7 +49,7 @@ class PeerConfig:
     corrupt: Optional[tuple] = None         # (seq, field, delta): alter a stored item after upload
     answer_stray_items: bool = False        # MISSION_ACK(ERROR) for an item outside an upload (ArduPilot)
     refuse_download: Optional[int] = None   # MISSION_ACK code sent instead of MISSION_COUNT, every time
-    refuse_item: Optional[tuple] = None     # (seq, code): MISSION_ACK sent instead of that item (None: silence)
+    refuse_item: Optional[tuple] = None     # (seq, code): MISSION_ACK instead of that item (None: silence)
     # "count" or a seq -> ((code, mission_type), ...): MISSION_ACKs sent once just before that download
     # answer (as a late upload item reaching the vehicle then would make), even when the protocol is quiet
     stray_acks: dict = field(default_factory=dict)

@@ -26,7 +26,7 @@ with atheris.instrument_imports(include=["loiterpath"]):
 
 TARGET, WORKDIR = sys.argv[1], sys.argv[2]
 MISSION_SUFFIXES = (".waypoints", ".plan", ".json")
-TRACK_SUFFIXES = (".tlog", ".csv")    # .bin: known bugs pinned by xfail tests in test_hostile_files.py
+TRACK_SUFFIXES = (".tlog", ".csv", ".bin")
 SEEDS = {
     ".waypoints": b"QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-35.36\t149.16\t584\t1\n"
                   b"1\t0\t3\t16\t0\t5\t0\t0\t-35.35\t149.15\t100\t1\n",

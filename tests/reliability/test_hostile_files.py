@@ -13,7 +13,6 @@ import json
 import math
 import signal
 import struct
-import traceback
 import tempfile
 import time
 from pathlib import Path
@@ -167,14 +166,6 @@ def _alarm(signum, frame):
     raise _Hang()
 
 
-def _known_bug(exc: BaseException) -> bool:
-    """The bug pinned by test_bin_with_more_columns_than_fields (xfail): an IndexError from pymavlink's
-    DFMessage field access escapes read_track. Tolerated here so the fuzz goes on guarding the rest."""
-    tb = traceback.extract_tb(exc.__traceback__)
-    return isinstance(exc, IndexError) and bool(tb) and tb[-1].filename.endswith("DFReader.py") \
-        and tb[-1].name == "__getattr__"
-
-
 def _read(suffix: str, data: bytes, reader):
     """Write ``data`` to a fresh file and read it: returns the result or the ValueError raised.
 
@@ -194,8 +185,6 @@ def _read(suffix: str, data: bytes, reader):
             raise AssertionError(f"{reader.__name__}({suffix}) hung (> {CALL_LIMIT_S} s) on {len(data)} "
                                  f"bytes starting {data[:60]!r}") from None
         except Exception as exc:  # noqa: BLE001 - the point of the test
-            if _known_bug(exc):
-                return exc
             raise AssertionError(f"{reader.__name__}({suffix}) raised {type(exc).__name__}: {exc} "
                                  f"for {len(data)} bytes starting {data[:60]!r}") from exc
         finally:
