@@ -53,7 +53,10 @@ class AtomicFile:
             os.fchmod(self.file.fileno(), _mode_for(self.path))
             os.fsync(self.file.fileno())
             if self._tmp is None:  # give the anonymous file a name, then rename it over the target
-                self._tmp = _link_anonymous(self.file.fileno(), self._folder, self.path.name)
+                try:
+                    self._tmp = _link_anonymous(self.file.fileno(), self._folder, self.path.name)
+                except OSError:  # linking through /proc refused here: copy into a named file
+                    self._tmp = _copy_anonymous(self.file.fileno(), self._folder, self.path.name)
             self.file.close()
             os.replace(self._tmp, self.path)
         except BaseException:
@@ -92,7 +95,7 @@ def _anonymous_file(folder: Path) -> int | None:
     if flag is None or not os.path.isdir("/proc/self/fd"):
         return None
     try:
-        return os.open(folder, flag | os.O_WRONLY, 0o600)
+        return os.open(folder, flag | os.O_RDWR, 0o600)
     except OSError as exc:
         if exc.errno in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT):
             return None  # the filesystem or kernel has no O_TMPFILE
@@ -114,6 +117,27 @@ def _link_anonymous(fd: int, folder: Path, name: str) -> str:
         raise FileExistsError(f"no free temporary name for {name} in {folder}")
     finally:
         os.close(dir_fd)
+
+
+def _copy_anonymous(fd: int, folder: Path, name: str) -> str:
+    """Copy the anonymous file ``fd`` into a new hidden named file in ``folder``; returns its path."""
+    out_fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    try:
+        offset = 0
+        while True:
+            chunk = os.pread(fd, 1 << 20, offset)
+            if not chunk:
+                break
+            os.write(out_fd, chunk)
+            offset += len(chunk)
+        os.fchmod(out_fd, os.fstat(fd).st_mode & 0o7777)
+        os.fsync(out_fd)
+    except BaseException:
+        os.close(out_fd)
+        os.unlink(tmp)
+        raise
+    os.close(out_fd)
+    return tmp
 
 
 def _mode_for(target: Path) -> int:

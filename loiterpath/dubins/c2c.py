@@ -15,7 +15,12 @@ Numerical traps handled here:
   are reduced modulo ``2*pi`` with a small shift so that values within a tolerance below ``2*pi``
   become (almost) 0. The tolerance is 1e-12 rad, or the rounding level of the coordinates
   (16 eps * |coordinate| / rho) when that is larger: at mission scale (1e5 m) a goal cannot be
-  placed on a turn circle more exactly than that;
+  placed on a turn circle more exactly than that. For the angles of a straight (CSC words) that
+  rounding of the centre difference is seen from its length: the angle's error is the rounding
+  divided by the normalised centre distance (or straight length), so the tolerance is divided by
+  it too (when it exceeds 1). Far goals (1e7 turn radii) need real first arcs of ~1e-8 rad,
+  which a tolerance of the coordinates' rounding would drop (an error multiplied by the lever
+  arm of the straight);
 * square-root / arcsine arguments just outside their domain (tangent turn circles): clipped
   within a tolerance, declared infeasible beyond it;
 * coincident turn circles (``|v| = 0``, e.g. the goal on the start's turn circle): the direction
@@ -67,6 +72,15 @@ def _mod_s(x: float, snap: float = _SNAP) -> float:
     return x - TWO_PI * math.floor((x + snap) * _INV_TWO_PI)
 
 
+def _angle_snap_s(snap: float, dist: float) -> float:
+    """Angle snap for a straight's direction: ``snap`` (coordinate rounding, normalised) seen from
+    a normalised distance ``dist`` (the rounding rotates the straight by ~snap / dist)."""
+    if dist <= 1.0:
+        return snap
+    a = snap / dist
+    return a if a > _SNAP else _SNAP
+
+
 def _tolerances(magnitude: float) -> tuple[float, float]:
     """(snap/zero tolerance, domain tolerance) for coordinates of ``magnitude`` turn radii.
 
@@ -92,7 +106,8 @@ def _words_scalar(vll, vrr, vlr, vrl, th0: float, th1: float, snap: float = _SNA
         out[0] = (_mod_s(th1 - th0, snap), 0.0, 0.0)
     else:
         psi = math.atan2(vy, vx)
-        out[0] = (_mod_s(psi - th0, snap), d, _mod_s(th1 - psi, snap))
+        a = _angle_snap_s(snap, d)
+        out[0] = (_mod_s(psi - th0, a), d, _mod_s(th1 - psi, a))
     # RSR
     vx, vy = vrr
     d = math.hypot(vx, vy)
@@ -100,21 +115,24 @@ def _words_scalar(vll, vrr, vlr, vrl, th0: float, th1: float, snap: float = _SNA
         out[1] = (_mod_s(th0 - th1, snap), 0.0, 0.0)
     else:
         psi = math.atan2(vy, vx)
-        out[1] = (_mod_s(th0 - psi, snap), d, _mod_s(psi - th1, snap))
+        a = _angle_snap_s(snap, d)
+        out[1] = (_mod_s(th0 - psi, a), d, _mod_s(psi - th1, a))
     # LSR
     vx, vy = vlr
     d2 = vx * vx + vy * vy
     if d2 >= 4.0 * (1.0 - dom):
         p = math.sqrt(max(d2 - 4.0, 0.0))
         psi = math.atan2(vy * p + 2.0 * vx, vx * p - 2.0 * vy)
-        out[2] = (_mod_s(psi - th0, snap), p, _mod_s(psi - th1, snap))
+        a = _angle_snap_s(snap, p)
+        out[2] = (_mod_s(psi - th0, a), p, _mod_s(psi - th1, a))
     # RSL
     vx, vy = vrl
     d2 = vx * vx + vy * vy
     if d2 >= 4.0 * (1.0 - dom):
         p = math.sqrt(max(d2 - 4.0, 0.0))
         psi = math.atan2(vy * p - 2.0 * vx, vx * p + 2.0 * vy)
-        out[3] = (_mod_s(th0 - psi, snap), p, _mod_s(th1 - psi, snap))
+        a = _angle_snap_s(snap, p)
+        out[3] = (_mod_s(th0 - psi, a), p, _mod_s(th1 - psi, a))
     # RLR
     vx, vy = vrr
     d = math.hypot(vx, vy)
@@ -195,6 +213,11 @@ def _mod_v(x: np.ndarray, snap=_SNAP) -> np.ndarray:
     return x
 
 
+def _angle_snap_v(snap, dist):
+    """Element-wise :func:`_angle_snap_s` (``snap`` >= _SNAP, scalar or array)."""
+    return np.where(dist > 1.0, np.maximum(_SNAP, snap / np.maximum(dist, 1.0)), snap)
+
+
 def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool, snap=_SNAP, dom=_DOMAIN):
     """Totals (6, ...) in units of rho, inf where infeasible; with ``segments`` also (6, 3, ...).
 
@@ -218,12 +241,13 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool, snap=_SNAP, dom=
     for k, (vx, vy), sgn in ((0, vll, 1.0), (1, vrr, -1.0)):
         d = np.hypot(vx, vy)
         psi = np.arctan2(vy, vx)
+        a = _angle_snap_v(snap, d)
         if sgn > 0:
-            t = _mod_v(psi - th0, snap)
-            q = _mod_v(th1 - psi, snap)
+            t = _mod_v(psi - th0, a)
+            q = _mod_v(th1 - psi, a)
         else:
-            t = _mod_v(th0 - psi, snap)
-            q = _mod_v(psi - th1, snap)
+            t = _mod_v(th0 - psi, a)
+            q = _mod_v(psi - th1, a)
         zero = d < snap
         if zero.any():  # coincident circles: a single arc
             t = np.where(zero, _mod_v(np.broadcast_to(sgn * (th1 - th0), shape).copy(), snap), t)
@@ -240,12 +264,13 @@ def _words_vector(vll, vrr, vlr, vrl, th0, th1, segments: bool, snap=_SNAP, dom=
         np.sqrt(p, out=p)
         two = 2.0 * sgn
         psi = np.arctan2(vy * p + two * vx, vx * p - two * vy)
+        a = _angle_snap_v(snap, p)
         if sgn > 0:
-            t = _mod_v(psi - th0, snap)
-            q = _mod_v(psi - th1, snap)
+            t = _mod_v(psi - th0, a)
+            q = _mod_v(psi - th1, a)
         else:
-            t = _mod_v(th0 - psi, snap)
-            q = _mod_v(th1 - psi, snap)
+            t = _mod_v(th0 - psi, a)
+            q = _mod_v(th1 - psi, a)
         tot = store(k, t, p, q)
         tot[bad] = np.inf
 

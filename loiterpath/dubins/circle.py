@@ -199,5 +199,8 @@ def shortest_path_to_circle(start, center, radius, turn_radius, direction: str =
         x0, y0, th0, cx, cy, r, rho = vals
     sigma, codes, segs = _solve(x0, y0, th0, cx, cy, r, rho, direction)
     kinds = fam.CODE_KIND
-    segments = tuple(_segment(kinds[c], ln) for c, ln in zip(codes, segs) if c and ln > 0.0)
-    return _path((x0, y0, th0), segments, rho, _DIRECTION[sigma])
+    segments = []
+    for c, ln in zip(codes, segs):
+        if c and ln > 0.0:
+            segments.append(_segment(kinds[c], ln))
+    return _path((x0, y0, th0), tuple(segments), rho, _DIRECTION[sigma])

@@ -157,7 +157,8 @@ def _ap_radius_options(r: float) -> set[float]:
     return {float(math.trunc(r / 10.0) * 10), float(round(r / 10.0) * 10)}
 
 
-def _same_sign(sent: float, got: float, negative_means: str = "ccw") -> bool:
+def _same_sign(sent: float, got: float) -> bool:
+    """Same loiter direction: a negative radius is counter-clockwise, any other clockwise."""
     return (sent < 0) == (got < 0)
 
 

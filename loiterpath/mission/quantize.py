@@ -45,8 +45,8 @@ def _radius(value) -> float:
         r = float(value)
     except (TypeError, ValueError):
         raise InputError(f"loiter radius must be a number, got {value!r}") from None
-    if not math.isfinite(r):
-        raise InputError(f"loiter radius must be finite, got {value!r}")
+    if not math.isfinite(r) or abs(r) > 3.0e38:  # param3 travels as float32
+        raise InputError(f"loiter radius must be finite (and fit a float32), got {value!r}")
     return abs(r)
 
 

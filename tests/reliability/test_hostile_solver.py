@@ -205,12 +205,6 @@ def test_shortest_path_ends_at_the_goal(start, goal, rho):
     assert abs(dth) <= max(1e-7, 1e-8 * mag / rho)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.dubins.shortest_path (c2c): shortest_path((-167773, 0, 0), (0, 0, -pi/2), 0.01) returns "
-    "'SR' [167772.99, 0.0157] ending at (3e-10, -0.0100), one turn radius from the goal (0, 0), instead "
-    "of LSR with a ~6e-8 rad first arc: the angle snap tolerance 16*eps*magnitude (magnitude = "
-    "distance / rho = 1.7e7, so 6e-8 rad) drops that arc, and its effect is multiplied by the 168 km "
-    "lever arm. Same with goal heading -3pi/2 ('SL', ends at (0, +0.01)). Fine up to ~1e6 turn radii."))
 def test_shortest_path_far_goal_small_turn_radius():
     goal = (0.0, 0.0, -math.pi / 2)
     path = shortest_path((-167773.0, 0.0, 0.0), goal, 0.01)

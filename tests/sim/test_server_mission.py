@@ -42,6 +42,8 @@ def mavproxy_upload(m, loader, texts=None, timeout_s=20.0):
                 texts.append(msg.text)
             continue
         if msg.get_type() == "MISSION_ACK":
+            if msg.type == MAVLINK.MAV_MISSION_INVALID_SEQUENCE:
+                continue  # a re-sent item the vehicle already had (re-request raced our answer): the upload goes on
             return msg
         w = loader.wp(msg.seq)
         w.target_system, w.target_component = m.target_system, m.target_component
