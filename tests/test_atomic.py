@@ -12,7 +12,7 @@ import loiterpath.atomic as atomic
 from loiterpath.errors import InputError
 
 ROUTES = {
-    "o_tmpfile": {},
+    "o_tmpfile": {"_mode_for": atomic._mode_for},  # (patch.multiple needs one name: unchanged)
     "copy": {"_link_anonymous": mock.Mock(side_effect=OSError(18, "Invalid cross-device link"))},
     "named": {"_anonymous_file": mock.Mock(return_value=None)},
 }
