@@ -190,7 +190,7 @@ def c2c_length(start, goal, rho: float) -> float:
         # The full 2 rho, no slack: with the straight clipped to 0 a pair of circles short of
         # tangency by even 1e-14 relative gives a "path" that misses its goal, and near tangency
         # (the tiny CC optima of starts on the circle) the golden section finds such near misses
-        # 1e-9..1e-7 shorter than any real path. The tangent case itself is still found, as the
+        # measurably shorter than any real path (1e-9..4e-9 of max(length, rho) in test_exact). The tangent case itself is still found, as the
         # CCC word with a vanishing (snapped) arc on the same circles.
         if dist < 2.0 * rho:
             continue

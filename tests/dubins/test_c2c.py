@@ -84,6 +84,33 @@ def test_ccc_asin_domain_edge():
         assert pose_err(p.end, g)[0] < 1e-7
 
 
+@pytest.mark.parametrize("th1,word", [(-math.pi / 2, "LSR"), (-3 * math.pi / 2, "RSL"), (math.pi / 2, "RSL")])
+def test_far_goal_keeps_a_real_tiny_first_arc(th1, word):
+    """1.7e7 turn radii away, the straight must be tilted by a real ~6e-8 rad first arc: snapping
+    it to 0 as rounding lands one turn radius beside the goal (168 km lever arm)."""
+    rho, goal = 0.01, (0.0, 0.0, th1)
+    p = shortest_path((-167773.0, 0.0, 0.0), goal, rho)
+    assert p.word == word
+    assert p.segments[0].length == pytest.approx(rho * rho / 167773.0, rel=1e-3)  # angle rho / d
+    assert pose_err(p.end, goal)[0] <= 1e-9
+    lens, idx, _ = c2c_lengths(np.array([[-167773.0, 0.0, 0.0]]), np.array([goal]), rho)
+    assert WORDS[idx[0]] == word and lens[0] == pytest.approx(p.length, rel=1e-15)
+
+
+@pytest.mark.parametrize("ratio", [1e7, 1e8, 1e9])
+def test_far_goals_end_at_the_goal(ratio):
+    """Far goals (up to 1e9 turn radii) end within the coordinates' rounding of the goal."""
+    rng = np.random.default_rng(int(math.log10(ratio)))
+    for _ in range(200):
+        rho = 10.0 ** rng.uniform(-3, 1)
+        d = ratio * rho
+        s = (rng.uniform(-d, d), rng.choice([0.0, rng.uniform(-d, d)]), rng.choice([0.0, rng.uniform(-7, 7)]))
+        g = (0.0, rng.choice([0.0, rng.uniform(-3, 3) * rho]), rng.choice([-math.pi / 2, math.pi, rng.uniform(-7, 7)]))
+        p = shortest_path(s, g, rho)
+        mag = max(abs(s[0]), abs(s[1]), abs(g[0]), abs(g[1]))
+        assert pose_err(p.end, g)[0] <= 64 * 2.2e-16 * mag + 1e-12 * rho
+
+
 def test_ties_are_deterministic_first_in_word_order():
     # the problem is its own mirror image, so L- and R-words tie in pairs
     start, goal, rho = (0.0, 0.0, 0.0), (-5.0, 0.0, math.pi), 1.0
