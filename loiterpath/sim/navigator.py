@@ -653,7 +653,8 @@ class Navigator:
         if done and self.mode == MODE_AUTO and self._cmd is c:
             self._advance()
 
-    def _verify_takeoff(self) -> bool:
+    def _climb_out(self) -> None:
+        """Takeoff climb: full climb rate, holding the course of the ground roll (wings level on the ground)."""
         ac = self.ac
         self.climb_override = self.p("TECS_CLMB_MAX", 5.0)
         if self.hold_course_deg is None and ac.groundspeed > 5.0:
@@ -665,6 +666,10 @@ class Navigator:
             self.l1.update_level_flight(ac.yaw)
         if ac.on_ground:
             self.wings_level = True
+
+    def _verify_takeoff(self) -> bool:
+        ac = self.ac
+        self._climb_out()
         rel = ac.alt - self.home_alt
         if rel > self.takeoff_alt_rel:
             self._text(f"Takeoff complete at {rel:.2f}m")
@@ -856,15 +861,6 @@ class Navigator:
                 self._text(f"Takeoff complete at {ac.alt - self.home_alt:.2f}m")
             else:
                 self.target_alt = tk_alt
-                self.climb_override = self.p("TECS_CLMB_MAX", 5.0)
-                if self.hold_course_deg is None and ac.groundspeed > 5.0:
-                    self.hold_course_deg = compass_bearing_deg(ac.vx, ac.vy)
-                if self.hold_course_deg is not None:
-                    self.l1.update_heading_hold(self.hold_course_deg, ac.vx, ac.vy, ac.yaw,
-                                                max(self.p("NAVL1_PERIOD", 15.0), 1.0))
-                else:
-                    self.l1.update_level_flight(ac.yaw)
-                if ac.on_ground:
-                    self.wings_level = True
+                self._climb_out()
                 return
         self.update_loiter(0.0)
