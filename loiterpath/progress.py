@@ -23,6 +23,7 @@ class TerminalProgress:
         self.width = width
         self._last = 0.0
         self._open = False
+        self._finished_key: Optional[tuple] = None
 
     def __call__(self, done: float, total: float, what: str = "") -> None:
         if not self.enabled:
@@ -31,6 +32,9 @@ class TerminalProgress:
         finished = total > 0 and done >= total
         if not finished and now - self._last < 0.1:
             return
+        if finished and self._finished_key == (what, total):
+            return  # this stage's bar is already drawn complete
+        self._finished_key = (what, total) if finished else None
         self._last = now
         frac = min(max(done / total, 0.0), 1.0) if total > 0 else 0.0
         filled = int(round(frac * self.width))
