@@ -37,8 +37,16 @@ ARC_SNAP = 1e-13
 #: rounding level: near tangent circles lengths are not Lipschitz in the geometry, so a loose
 #: tolerance would admit near-miss "paths" measurably shorter than any real one.
 TOL_REL = 64.0 * 2.220446049250313e-16
-#: A verified path must end this close to the circle (relative to scale) with the right heading.
+#: A verified path must end this close to the circle (relative to the circle's size, max(r, rho))
+#: with the right heading ...
 VERIFY_REL = 1e-9
+#: ... plus this fraction of the start's distance from the centre: the scale of the circle sets
+#: the tolerance, not that of the distance (1e-9 of 4e5 m would pass paths 0.4 r off a 1 mm circle),
+#: with room for the rounding of a straight that long (~eps * distance).
+VERIFY_FAR = 1e-12
+#: When no candidate verifies, a problem whose scale exceeds this many times its smaller radius
+#: is reported as ill-conditioned (ValueError); below, it is an internal error (RuntimeError).
+ILL_CONDITIONED = 1e6
 #: Verification passes: the tolerances above, then (only if no candidate passed) 1000 times them.
 VERIFY_RELAX = (1.0, 1e3)
 #: Candidates within this relative length of the shortest tie; the earliest family wins.
@@ -146,6 +154,15 @@ def snap_angle(tol, rho):
     return ARC_SNAP + 2.0 * tol / rho
 
 
+def csc_snap(tol, rho, lever):
+    """Snap angle (rad) of a CSC path's first arc: :func:`snap_angle` scaled by rho / ``lever``,
+    ``lever`` = max(rho, |a|) (|a| the distance along the straight to its tangent point). The first
+    arc tilts the whole straight, so far from the circle (1e7 turn radii) a real first arc of
+    ~1e-8 rad must be kept (snapping it moves the arrival point by ``lever`` times it, 14 radii in
+    one fuzzed case), while the rounding of the tangent direction is only ~tol / lever."""
+    return (ARC_SNAP * rho + 2.0 * tol) / lever
+
+
 def turn_center(px, py, hx, hy, rho, s):
     """Centre of the turn circle of sign ``s`` through (px, py) with heading vector (hx, hy)."""
     return px - s * rho * hy, py + s * rho * hx
@@ -188,7 +205,9 @@ def csc_line(ops, c1x, c1y, power, hx, hy, rho, s1, asg, tol):
     R1sq = a * a + rho * rho
     ux = (a * c1x + s1 * rho * c1y) / R1sq
     uy = (a * c1y - s1 * rho * c1x) / R1sq
-    return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy, snap_angle(tol, rho))
+    la = abs(a)
+    lever = ops.where(la > rho, la, rho)
+    return ok, a, rho * arc_angle(ops, s1, hx, hy, ux, uy, csc_snap(tol, rho, lever))
 
 
 def csc_last(ops, r, rho, tau):
@@ -563,4 +582,15 @@ def tolerances(ops, x0, y0, cx, cy, px, py, r, rho):
     rnd = 2.0 * 2.220446049250313e-16 * mag
     tol = TOL_REL * scale + rnd
     snap = snap_angle(tol, rho)
-    return scale, tol, VERIFY_REL * scale + 10.0 * rnd, 2.0 * snap + 2.0 * tol / r, 2.0 * snap / r
+    size = ops.where(r > rho, r, rho)
+    vtol = VERIFY_REL * size + VERIFY_FAR * d + 10.0 * rnd
+    return scale, tol, vtol, 2.0 * snap + 2.0 * tol / r, 2.0 * snap / r
+
+
+def unverified(ratio: float) -> Exception:
+    """The error to raise when no candidate verifies, for a problem whose scale is ``ratio`` times
+    its smaller radius (never seen: fuzzing up to 1e22 radii finds none)."""
+    if ratio > ILL_CONDITIONED:
+        return ValueError(f"ill-conditioned problem: its scale (start distance, radius, turn_radius) is "
+                          f"{ratio:.3g} times min(radius, turn_radius), beyond double precision")
+    return RuntimeError("no candidate path verified (internal error); please report the inputs")

@@ -197,7 +197,7 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
             todo = todo[bad]
         todo = np.concatenate(exhausted) if exhausted else todo
     if todo.size:
-        raise RuntimeError("no candidate path verified (internal error); please report the inputs")
+        raise fam.unverified(float(np.max(scale[todo] / np.minimum(r[todo], rho[todo]))))
     return sig_arr[chosen], code_arr[chosen], _segments(store, chosen, np.arange(n)).T
 
 

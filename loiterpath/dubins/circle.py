@@ -151,7 +151,7 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
             del left[i]
             if left:
                 lmin = min(c[0] for c in left)
-    raise RuntimeError("no candidate path verified (internal error); please report the inputs")
+    raise fam.unverified(scale / min(r, rho))
 
 
 def _path(start: tuple, segments: tuple, rho: float, direction: str) -> DubinsPath:

@@ -309,3 +309,83 @@ def test_batch_bad_input(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         shortest_paths_to_circle(**args)
+
+
+# ------------------------------------------------------------------ far starts, extreme scales
+
+FAR_CASES = [
+    # (start, centre, r, rho, direction): fuzzing finds (crashes with RuntimeError, or SL 14 r off)
+    ((1e6 - 281.23798257671297, 1e6 + 0.0007236935198307037, 0.0), (1e6, 1e6), 1e-3, 1e-3, "cw"),
+    ((-399327.6004039324, 1.9098709664082902, 1e-12), (0.0, 0.0), 0.0010609473070529996,
+     0.001461206007365891, "cw"),
+    ((-399327.6004039324, 1.9098709664082902, 1e-12), (0.0, 0.0), 0.0010609473070529996,
+     0.001461206007365891, "either"),
+    ((-51499.51120722847, -0.056873681814488396, -1e-12), (0.0, 0.0), 0.0035567293297894815,
+     0.001289973081357366, "ccw"),
+]
+
+
+def _far_tolerance(start, center, r) -> float:
+    """What double precision allows at the end of a path flown from ``start``: a few thousand
+    rounding units of the distance flown and of the coordinates (a straight of length d ends
+    within ~eps * d of where it should, whatever the solver does)."""
+    d = math.hypot(start[0] - center[0], start[1] - center[1])
+    mag = max(abs(start[0]), abs(start[1]), abs(center[0]), abs(center[1]))
+    return 1e-12 * (d + mag) + 1e-12 * r
+
+
+@pytest.mark.parametrize("start,center,r,rho,direction", FAR_CASES)
+def test_far_start_small_circle_regressions(start, center, r, rho, direction):
+    p = shortest_path_to_circle(start, center, r, rho, direction)
+    off, _ = arrival_error(p, center, r)
+    assert off <= _far_tolerance(start, center, r)
+    assert off <= 1e-6 * r  # and on the circle, well within its own size
+    # a real first arc tilts the straight: it is never snapped to 0
+    assert p.word in CSC
+    b = shortest_paths_to_circle(np.array([start]), np.array([center]), r, rho, direction)
+    assert b.word[0] == p.word and list(b.segment_lengths[0]) == [s.length for s in p.segments]
+
+
+@pytest.mark.parametrize("ratio", [1e6, 1e8, 1e10, 1e13])
+def test_far_starts_end_on_the_circle(ratio):
+    """Starts 1e6 .. 1e13 turn radii away, headings on or 1e-12 off an axis, circles at the
+    origin and at 1e6 m: never a crash, the end within double precision of the circle; the batch
+    solver gives the same floats."""
+    rng = np.random.default_rng(int(math.log10(ratio)))
+    n = 150
+    s = 10.0 ** rng.uniform(-3, 2, n)
+    r = s * 10.0 ** rng.uniform(-1, 1, n)
+    rho = np.where(rng.random(n) < 0.2, r, s * 10.0 ** rng.uniform(-1, 1, n))
+    d = np.minimum(r, rho) * ratio * rng.uniform(1.0, 10.0, n)
+    a = np.where(rng.random(n) < 0.5, rng.uniform(0.0, TAU, n), rng.choice([0.0, math.pi / 2, math.pi], n))
+    off = rng.choice([0.0, 1e6], n)
+    centers = np.column_stack([off, off])
+    th = rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2], n) + rng.choice([0.0, 1e-12, -1e-12], n)
+    th = np.where(rng.random(n) < 0.3, rng.uniform(-7.0, 7.0, n), th)
+    starts = np.column_stack([off + d * np.cos(a) + rng.choice([0.0, 1e-3], n) * s,
+                              off + d * np.sin(a) + rng.choice([0.0, 1e-3, -1.0], n) * s, th])
+    for direction in ("cw", "ccw", "either"):
+        b = shortest_paths_to_circle(starts, centers, r, rho, direction)
+        for i in range(n):
+            start, center = tuple(starts[i]), tuple(centers[i])
+            p = shortest_path_to_circle(start, center, r[i], rho[i], direction)
+            assert arrival_error(p, center, r[i])[0] <= _far_tolerance(start, center, r[i]), (i, direction)
+            if direction != "either":
+                assert p.direction == direction
+            assert b.word[i] == p.word
+            assert list(b.segment_lengths[i, : len(p.segments)]) == [sg.length for sg in p.segments]
+
+
+def test_unverifiable_problem_is_a_value_error_when_ill_conditioned(monkeypatch):
+    """If no candidate verified (never seen), a problem far beyond 1e6 radii is reported as
+    ill-conditioned (ValueError naming the ratio); a well-conditioned one stays an internal error."""
+    from loiterpath.dubins import _families
+
+    monkeypatch.setattr(_families, "verify", lambda ops, x, *a: np.zeros(np.shape(x), bool) if np.ndim(x) else False)
+    far = ((-4e5, 1.9, 0.0), (0.0, 0.0), 1e-3, 1.5e-3)
+    with pytest.raises(ValueError, match=r"ill-conditioned.*4e\+08 times min\(radius, turn_radius\)"):
+        shortest_path_to_circle(*far, "cw")
+    with pytest.raises(ValueError, match="ill-conditioned"):
+        shortest_paths_to_circle(np.array([far[0]]), far[1], far[2], far[3], "cw")
+    with pytest.raises(RuntimeError, match="internal error"):
+        shortest_path_to_circle((3.0, 4.0, 0.0), (0.0, 0.0), 1.0, 1.0, "cw")

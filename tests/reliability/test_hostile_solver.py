@@ -55,7 +55,7 @@ def _span(start, center, r) -> float:
 
 def _within_1e6_turn_radii(start, center, r, rho) -> None:
     """The properties are asserted while every coordinate is within 1e6 radii (circle and turn) of
-    the origin; beyond that see the xfail tests."""
+    the origin; beyond that, the far-start regression tests below and in tests/dubins/test_circle.py (1e6-1e13 radii)."""
     assume(_span(start, center, r) <= 1e6 * min(r, rho))
 
 
@@ -79,21 +79,11 @@ def test_far_start_near_axis_heading_ends_on_the_circle(problem, want):
     _assert_on_circle(path, center, r, _tol(start, center, r, rho), want)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.dubins.shortest_path_to_circle raises RuntimeError('no candidate path verified (internal "
-    "error)') for start (-399327.6004039324, 1.9098709664082902, 1e-12), centre (0, 0), radius "
-    "0.0010609473070529996, turn_radius 0.001461206007365891, every direction: a crash, not a "
-    "ValueError (distance / turn radius = 2.7e8). In random probes crashes start beyond ~1e7 radii."))
 def test_very_far_start_does_not_crash():
     shortest_path_to_circle((-399327.6004039324, 1.9098709664082902, 1e-12), (0.0, 0.0),
                             0.0010609473070529996, 0.001461206007365891, "cw")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.dubins.shortest_path_to_circle raises RuntimeError('no candidate path verified (internal "
-    "error)') for start (1e6 - 281.23798257671297, 1e6 + 0.0007236935198307037, 0), centre (1e6, 1e6), "
-    "radius 0.001, turn_radius 0.001, 'cw' (coordinates within the 1e6 m scale; the same problem at the "
-    "origin, or offset by 1e5, gives RSL). Found by atheris."))
 def test_large_coordinates_small_circle_does_not_crash():
     off = 1e6
     path = shortest_path_to_circle((off - 281.23798257671297, off + 0.0007236935198307037, 0.0), (off, off),
@@ -102,11 +92,6 @@ def test_large_coordinates_small_circle_does_not_crash():
     assert abs(math.hypot(x - off, y - off) - 1e-3) <= 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "loiterpath.dubins.shortest_path_to_circle: start (-51499.51120722847, -0.056873681814488396, -1e-12), "
-    "centre (0, 0), radius 0.0035567293297894815, turn_radius 0.001289973081357366, 'ccw' returns 'SL' "
-    "ending 0.0514 m from a 0.0036 m circle (14 radii off; 4e7 turn radii away). Between 1e6 and 1e7 "
-    "radii the end is already up to 0.4 r off the circle; up to 1e6 radii it is within 1e-8 x the distance."))
 def test_very_far_start_ends_on_the_circle():
     start, r = (-51499.51120722847, -0.056873681814488396, -1e-12), 0.0035567293297894815
     path = shortest_path_to_circle(start, (0.0, 0.0), r, 0.001289973081357366, "ccw")
@@ -193,7 +178,7 @@ pose = st.tuples(scale.flatmap(lambda s: st.floats(-s, s)), scale.flatmap(lambda
 @example((0.0, 0.0, math.pi / 2), (1e-3, 0.0, math.pi / 2 + EPS), 1e6)
 @example((1e6, 1e6, 0.0), (-1e6, -1e6, -EPS), 1e-3)
 def test_shortest_path_ends_at_the_goal(start, goal, rho):
-    # distances up to 1e6 turn radii (beyond that see the xfail test below)
+    # distances up to 1e6 turn radii (farther starts: the regression tests below)
     assume(max(abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1])) <= 1e6 * rho)
     path = _solve_or_value_error(shortest_path, start, goal, rho)
     assert path is not None
