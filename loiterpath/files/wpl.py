@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -43,6 +44,30 @@ def within_tolerance(a: float, b: float) -> bool:
     if math.isinf(a) or math.isinf(b):
         return a == b
     return abs(a - b) <= TOLERANCE * (1 + 1e-9) + 4e-16 * max(abs(a), abs(b))
+
+
+@contextmanager
+def _mavwp_protocol_consistent():
+    """Make pymavlink's two views of the MAVLink version agree while MAVWPLoader runs.
+
+    MAVWPLoader chooses the MISSION_ITEM signature from ``os.environ['MAVLINK20']`` but builds the
+    message from ``mavutil.mavlink``, the dialect module loaded at import (or by ``set_dialect``);
+    code that sets the variable later leaves them disagreeing, and every load fails with a
+    TypeError. For the duration of the call the variable follows the loaded module.
+    """
+    v2 = getattr(mavutil.mavlink, "WIRE_PROTOCOL_VERSION", "1.0") == "2.0"
+    old = os.environ.get("MAVLINK20")
+    if v2 and old is None:
+        os.environ["MAVLINK20"] = "1"
+    elif not v2 and old is not None:
+        del os.environ["MAVLINK20"]
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("MAVLINK20", None)
+        else:
+            os.environ["MAVLINK20"] = old
 
 
 def _message(item: MissionItem, seq: int):
@@ -80,7 +105,8 @@ def dumps(mission: Mission, home: Optional[tuple[float, float, float]] = None) -
     # publish the text atomically.
     with tempfile.TemporaryDirectory(prefix="loiterpath-wpl-") as scratch:
         tmp = os.path.join(scratch, "mission.waypoints")
-        loader.save(tmp)
+        with _mavwp_protocol_consistent():
+            loader.save(tmp)
         with open(tmp, encoding="utf-8") as fh:
             return fh.read()
 
@@ -101,7 +127,8 @@ def read_waypoints(path: str | os.PathLike, autopilot: str = "ardupilot") -> Mis
         raise InputError(f"autopilot must be 'ardupilot' or 'px4', got {autopilot!r}")
     loader = mavwp.MAVWPLoader()
     try:
-        loader.load(str(path))
+        with _mavwp_protocol_consistent():
+            loader.load(str(path))
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from exc
     except (mavwp.MAVWPError, ValueError, IndexError, TypeError) as exc:

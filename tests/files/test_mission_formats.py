@@ -258,3 +258,22 @@ def test_planner_missions_round_trip_every_format(tmp_path, autopilot, encoding)
     for got, w in zip(back.items, want.items):
         assert_items_equal(got, w, check_current=False)
     assert files.read_mission(tmp_path / "out.json").to_dict() == want.to_dict()
+
+
+def test_waypoints_read_survives_a_mavlink20_variable_set_after_import(tmp_path, monkeypatch):
+    """pymavlink's mavwp reads MAVLINK20 from the environment but builds messages from the dialect
+    loaded at import; a variable set later (as some pymavlink users do) must not break reading."""
+    from pymavlink import mavutil
+
+    from loiterpath.mission.items import Mission, MissionItem
+
+    mission = Mission((MissionItem(16, frame=0), MissionItem(16, lat_deg=-35.0, lon_deg=149.0, alt_m=100.0)))
+    target = tmp_path / "m.waypoints"
+    files.write(mission, target)
+    v2 = getattr(mavutil.mavlink, "WIRE_PROTOCOL_VERSION", "1.0") == "2.0"
+    if v2:
+        monkeypatch.delenv("MAVLINK20", raising=False)
+    else:
+        monkeypatch.setenv("MAVLINK20", "1")
+    back = files.read_mission(target)
+    assert len(back) == 2 and back.items[1].lat_deg == -35.0

@@ -15,6 +15,11 @@ os.environ.setdefault("MAVLINK20", "1")   # pymavlink clients speak MAVLink 2 (t
 
 from pymavlink import mavutil  # noqa: E402
 
+if getattr(mavutil.mavlink, "WIRE_PROTOCOL_VERSION", "1.0") != "2.0":
+    # mavutil was imported before the variable was set: load its MAVLink 2 dialect now, so that
+    # mavwp (which reads the variable) and mavutil.mavlink (which builds its messages) agree.
+    mavutil.set_dialect(mavutil.current_dialect)
+
 from loiterpath.sim import start_simulator  # noqa: E402
 from loiterpath.sim.vehicle import VehicleState  # noqa: E402
 
