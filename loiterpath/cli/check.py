@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..errors import InputError
 from ..progress import TerminalProgress
@@ -58,22 +57,10 @@ def register(subparsers) -> None:
 
 
 def load_plan(path: str):
-    """Read a Plan JSON file; :class:`InputError` naming the file on any problem."""
-    from ..mission.plan import Plan
+    """Read a Plan JSON file (NaN params written as null included); :class:`InputError` naming the file."""
+    from ..files import read_plan
 
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"plan {p}: cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"plan {p}: not a text file") from None
-    try:
-        return Plan.from_json(text)
-    except InputError as exc:
-        raise InputError(f"plan {p}: {exc}") from None
-    except ValueError as exc:
-        raise InputError(f"plan {p}: {exc}") from None
+    return read_plan(path)
 
 
 def thresholds_from_args(args):
