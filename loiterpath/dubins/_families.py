@@ -93,9 +93,10 @@ class _VectorOps:
 
     @staticmethod
     def wrap(a, snap):
-        """In place on ``a`` (a temporary of the caller's)."""
-        np.add(a, TWO_PI, out=a, where=a < 0.0)
-        np.copyto(a, 0.0, where=(a < snap) | (a > TWO_PI - snap))
+        """In place on ``a`` (a temporary of the caller's). Branch-free: adding 0.0 or 2*pi, then
+        scaling by 1 or 0, gives the same floats as the masked forms (no -0.0 survives the add)."""
+        a += (a < 0.0) * TWO_PI
+        a *= ~((a < snap) | (a > TWO_PI - snap))
         return a
 
 

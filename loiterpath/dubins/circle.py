@@ -4,6 +4,8 @@ After Z. Chen, "On Dubins paths to a circle", Automatica 117 (2020): the optimum
 RLR, LRL, RSR, RSL, LSR, LSL, SR, SL, RL, LR, R, L (or empty). Every family's candidate arrival
 configurations are generated in closed form (:mod:`._families`), each candidate is verified by
 integrating its segments, and the shortest is kept. Constant time, no search over arrival angles.
+The candidates are evaluated by :func:`._scalar.solve` (pruned, bit-identical to the full walk
+:func:`_solve_reference`, which it falls back to if its pick does not verify).
 
 Frame: local, x east, y north, metres; heading theta radians from +x, counter-clockwise.
 """
@@ -15,8 +17,8 @@ import math
 import numpy as np
 
 from . import _families as fam
-from . import _inputs
-from .path import DubinsPath, Segment, advance
+from . import _inputs, _scalar
+from .path import DubinsPath, Segment
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _DIRECTION = {1.0: "ccw", -1.0: "cw"}
@@ -34,7 +36,17 @@ def _fast_floats(start, center, radius, turn_radius) -> tuple[float, ...] | None
     if not (isinstance(start, (tuple, list)) and len(start) == 3 and isinstance(center, (tuple, list))
             and len(center) == 2):
         return None
-    vals = (*start, *center, radius, turn_radius)
+    x0, y0, th0 = start
+    cx, cy = center
+    if (type(x0) is float and type(y0) is float and type(th0) is float and type(cx) is float
+            and type(cy) is float and type(radius) is float and type(turn_radius) is float):
+        # all plain floats (the common case): a finite sum means all are finite (an inf or nan
+        # anywhere makes it inf or nan; a sum that overflows only sends the caller the slow way)
+        if not (math.isfinite(x0 + y0 + th0 + cx + cy + radius + turn_radius) and radius > 0.0
+                and turn_radius > 0.0):
+            return None
+        return x0, y0, th0, cx, cy, radius, turn_radius
+    vals = (x0, y0, th0, cx, cy, radius, turn_radius)
     for v in vals:
         if type(v) not in _NUMBER and not isinstance(v, np.floating):
             return None
@@ -69,12 +81,15 @@ _STEPS = {key: _steps(plan) for key, plan in _PLANS.items()}
 _OPS = fam.SCALAR
 _INF = fam.INF
 _NEW = object.__new__
-_SET = object.__setattr__
+_KINDS = fam.CODE_KIND
+_fast_solve = _scalar.solve
 
 
-def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
-           direction: str) -> tuple[float, tuple[int, int, int], tuple[float, float, float]]:
-    """(sigma, codes, segment lengths) of the shortest verified candidate (floats).
+def _solve_reference(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+                     direction: str) -> tuple[float, tuple[int, int, int], tuple[float, float, float]]:
+    """(sigma, codes, segment lengths) of the shortest verified candidate (floats), by the full
+    walk of the plan, without pruning: the fallback of :func:`._scalar.solve` (the fast path used
+    by :func:`shortest_path_to_circle`) and the reference it is tested against.
 
     The same families, formulas (:mod:`._families`), candidate order and selection as the batch
     solver, walked with plain floats: families whose necessary condition fails are skipped, CSC
@@ -154,33 +169,6 @@ def _solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho
     raise fam.unverified(scale / min(r, rho))
 
 
-def _path(start: tuple, segments: tuple, rho: float, direction: str) -> DubinsPath:
-    """``DubinsPath(start=start, segments=segments, turn_radius=rho, direction=direction)`` for
-    inputs the solver has already validated (finite floats, segments of positive finite length):
-    the same fields and junction poses (integrated by :func:`.path.advance`, as the constructor
-    does), without repeating the checks."""
-    path = _NEW(DubinsPath)
-    _SET(path, "start", start)
-    _SET(path, "segments", segments)
-    _SET(path, "turn_radius", rho)
-    _SET(path, "direction", direction)
-    pose = start
-    poses = [pose]
-    for seg in segments:
-        pose = advance(pose, seg.kind, seg.length, rho)
-        poses.append(pose)
-    _SET(path, "_poses", tuple(poses))
-    return path
-
-
-def _segment(kind: str, length: float) -> Segment:
-    """``Segment(kind, length)`` for a valid kind and a finite length > 0 (no re-validation)."""
-    seg = _NEW(Segment)
-    _SET(seg, "kind", kind)
-    _SET(seg, "length", length)
-    return seg
-
-
 def shortest_path_to_circle(start, center, radius, turn_radius, direction: str = "either") -> DubinsPath:
     """Shortest path from ``start`` (x, y, theta) to the circle (``center`` (x, y), ``radius`` m)
     flown at ``turn_radius`` m, arriving tangent to it circulating ``direction`` ("cw", "ccw" or
@@ -197,10 +185,25 @@ def shortest_path_to_circle(start, center, radius, turn_radius, direction: str =
         direction = _inputs.direction(direction)
     else:
         x0, y0, th0, cx, cy, r, rho = vals
-    sigma, codes, segs = _solve(x0, y0, th0, cx, cy, r, rho, direction)
-    kinds = fam.CODE_KIND
+    found = _fast_solve(x0, y0, th0, cx, cy, r, rho, direction)
+    if found is None:  # the first pick did not verify (never seen): the full walk
+        found = _solve_reference(x0, y0, th0, cx, cy, r, rho, direction)
+    sigma, codes, segs = found
     segments = []
     for c, ln in zip(codes, segs):
-        if c and ln > 0.0:
-            segments.append(_segment(kinds[c], ln))
-    return _path((x0, y0, th0), tuple(segments), rho, _DIRECTION[sigma])
+        if c and ln > 0.0:  # Segment(kind, ln), without re-validating it
+            seg = _NEW(Segment)
+            attrs = seg.__dict__
+            attrs["kind"] = _KINDS[c]
+            attrs["length"] = ln
+            segments.append(seg)
+    # DubinsPath(start, segments, rho, direction) without repeating the checks (the inputs are
+    # validated finite floats, the segments of positive finite length); its junction poses are
+    # integrated on first use, as for any DubinsPath
+    path = _NEW(DubinsPath)
+    attrs = path.__dict__
+    attrs["start"] = (x0, y0, th0)
+    attrs["segments"] = tuple(segments)
+    attrs["turn_radius"] = rho
+    attrs["direction"] = _DIRECTION[sigma]
+    return path

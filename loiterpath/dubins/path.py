@@ -61,6 +61,9 @@ class DubinsPath:
     segments: tuple[Segment, ...]
     turn_radius: float
     direction: Optional[str] = None
+    #: Poses at the start, the junctions and the end (see :attr:`junctions`): integrated with
+    #: :func:`advance` from ``start`` on first use and cached (not set by ``__init__``; see
+    #: :meth:`__getattr__`).
     _poses: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -74,10 +77,24 @@ class DubinsPath:
         segs = tuple(s for s in self.segments if s.length > 0.0)
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "segments", segs)
-        poses = [start]
+
+    def __getattr__(self, name: str):
+        """Lazy ``_poses``: called only when the attribute is not set yet (the first access)."""
+        if name != "_poses":
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        try:
+            pose = self.__dict__["start"]
+            segs = self.__dict__["segments"]
+            rho = self.__dict__["turn_radius"]
+        except KeyError:  # a half-built instance (e.g. while unpickling)
+            raise AttributeError(name) from None
+        poses = [pose]
         for s in segs:
-            poses.append(advance(poses[-1], s.kind, s.length, self.turn_radius))
-        object.__setattr__(self, "_poses", tuple(poses))
+            pose = advance(pose, s.kind, s.length, rho)
+            poses.append(pose)
+        out = tuple(poses)
+        object.__setattr__(self, "_poses", out)
+        return out
 
     @property
     def word(self) -> str:
