@@ -1,19 +1,23 @@
 """Arrival benchmark: time to loiter capture, planned Dubins mission against a naive one.
 
 Per scenario (calm air unless ``--wind``), on the embedded flight model (``SimVehicle`` stepped
-directly: no link, so no latency, and deterministic), from the same airborne start:
+directly: no link, so no latency, and deterministic), from the same airborne start (level flight,
+or circling the holding point in GUIDED, banked in its turn, as the end-to-end tests start):
 
-* **plan**: ``make_plan`` from the start pose, its mission flown in AUTO, the track checked with
-  ``check_track`` (capture = on the flown circle within max(8 %, 5 m), course within 20 deg of the
-  tangent in the planned direction, held 5 s);
+* **plan**: ``make_plan`` as ``loiterpath fly`` plans (without link latency): from the pose
+  dead-reckoned its default 15 m lead ahead along the current turn, at the measured true airspeed
+  (|ground velocity - wind|); its mission flown in AUTO, the track checked with
+  ``check_track`` (capture = on the planned circle within max(8 %, 2 m), course within 20 deg of
+  the tangent in the planned direction, held 5 s);
 * **naive**: a single ``NAV_LOITER_TURNS`` (1 turn, the requested radius commanded as is, the
   plan's direction) at the sensor: what a ground station without a planner would upload. Its
   capture uses the same rule on the circle it actually flies (its median radius after capture).
 
-Columns: ideal = the plan's expected time (s), flown = the plan's flown time to capture, naive =
-the naive mission's; x-track RMS (m) of the transit; R flown/asked (m) and its error (%); arrival
-= flown / ideal. Targets (calm air): flown <= naive, x-track RMS < 5 m, |R error| < 3 %, |arrival
-- 1| < 10 %; a missed target is marked with ``!``.
+Columns: ideal = when the plan's own flight meets that capture rule (s; a little before the path's
+end, ``end``), flown = the plan's flown time to capture, naive = the naive mission's; x-track RMS
+(m) of the transit; R flown/asked (m) and its error (%); arrival = flown / ideal. Targets (calm
+air): flown <= naive, x-track RMS < 5 m, |R error| < 3 %, |arrival - 1| < 10 %; a missed target is
+marked with ``!``.
 
     .venv/bin/python benchmarks/bench_arrival.py [--wind E,N] [--speed-check]
 """
@@ -32,32 +36,73 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "e2e"))
 from _e2e_support import ALT_M, HOME, SCENARIOS, SENSOR, SENSOR_FRAME  # noqa: E402
 
 from loiterpath.check import Track, check_track  # noqa: E402
+from loiterpath.fly import predict_pose  # noqa: E402
 from loiterpath.mission import make_plan  # noqa: E402
 from loiterpath.mission.items import MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_WAYPOINT, Mission, MissionItem  # noqa: E402
 from loiterpath.sim.vehicle import SimVehicle  # noqa: E402
 
 AUTO = 10
+GUIDED = 15
+#: A hold start circles this long (s) before it is routed, then until back at the hold's north point.
+HOLD_SETTLE_S = 40.0
+#: ``loiterpath fly``'s default lead (m): the plan starts this far ahead of the predicted pose.
+LEAD_M = 15.0
 
 
-def _start(sc):
-    """Airborne start pose (lat, lon, alt, compass heading) of a scenario: the straight start, or
-    the north point of the hold circle flying its tangent."""
+def _vehicle_at_start(sc, wind, settle_s=HOLD_SETTLE_S):
+    """A SimVehicle in the scenario's start condition, and the time (s) its recorded flight starts.
+
+    A straight start flies level at cruise from the start pose. A hold start circles the holding
+    point in GUIDED (as the end-to-end tests do) for ``settle_s`` and then until it is back at the
+    hold circle's north point: it is banked in the hold's turn when the plan is made, as a real
+    aircraft would be."""
     if sc.hold_radius_m is None:
         e, n = sc.start_en
-        hdg = sc.heading_deg
-    else:
-        e, n = sc.start_en[0], sc.start_en[1] + abs(sc.hold_radius_m) * 1.05 + 10.0
-        hdg = 90.0 if sc.hold_radius_m > 0 else 270.0
+        lat, lon = SENSOR_FRAME.to_geodetic(e, n)
+        v = SimVehicle(*HOME, airborne=(float(lat), float(lon), ALT_M, sc.heading_deg), wind_ms=wind)
+        return v
+    e, n = sc.start_en[0], sc.start_en[1] + abs(sc.hold_radius_m) * 1.05 + 10.0
     lat, lon = SENSOR_FRAME.to_geodetic(e, n)
-    return float(lat), float(lon), ALT_M, hdg
+    v = SimVehicle(*HOME, airborne=(float(lat), float(lon), ALT_M, 90.0 if sc.hold_radius_m > 0 else 270.0),
+                   wind_ms=wind)
+    clat, clon = SENSOR_FRAME.to_geodetic(*sc.start_en)
+    v.set_guided_target(float(clat), float(clon), ALT_M, sc.hold_radius_m)
+    v.set_mode(GUIDED)
+    hx, hy = v.frame.to_local(float(clat), float(clon))
+    prev = None
+    while True:
+        v.step(0.1)
+        st = v.state()
+        az = math.degrees(math.atan2(st.x_m - hx, st.y_m - hy))  # compass bearing from the hold centre
+        if v.time_s >= settle_s and prev is not None and (prev < 0.0) != (az < 0.0) and abs(az - prev) < 90.0:
+            return v
+        prev = az
 
 
-def _fly(mission_items, start, wind, seconds, dt=0.1):
-    v = SimVehicle(*HOME, airborne=start, wind_ms=wind)
+def _start_of(v: SimVehicle, wind):
+    """(mission start time, lat, lon, alt, compass heading, true airspeed) as ``loiterpath fly``
+    plans: the pose dead-reckoned ``LEAD_M`` ahead along the current turn (course rate over the
+    last 0.2 s, ground speed held), with no link latency; the true airspeed is |ground velocity -
+    wind| (m/s)."""
+    st0 = v.state()
+    v.step(0.2)
+    st = v.state()
+    c0 = math.degrees(math.atan2(st0.ve, st0.vn))
+    course = math.degrees(math.atan2(st.ve, st.vn)) % 360.0
+    rate = ((course - c0 + 180.0) % 360.0 - 180.0) / 0.2
+    tas = math.sqrt((st.ve - wind[0]) ** 2 + (st.vn - wind[1]) ** 2 + st.vd ** 2)
+    p = predict_pose(st.lat, st.lon, st.rel_alt_m, course, st.groundspeed_ms, rate, LEAD_M / st.groundspeed_ms)
+    return v.time_s, p.lat_deg, p.lon_deg, p.alt_rel_m, p.heading_deg, tas
+
+
+def _fly(v: SimVehicle, mission_items, seconds, dt=0.1):
+    """Load ``mission_items`` into ``v``, fly them in AUTO for ``seconds``: the recorded Track."""
     v.load_mission(list(mission_items))
+    v.set_current(1)
     v.set_mode(AUTO)
+    t_end = v.time_s + seconds
     rows = []
-    while v.time_s < seconds:
+    while v.time_s < t_end:
         v.step(dt)
         s = v.state()
         rows.append((s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
@@ -93,17 +138,18 @@ def _capture_on_flown_circle(track: Track, direction: str, hold_s: float = 5.0):
 def run(scenarios, wind=(0.0, 0.0)):
     rows = []
     for sc in scenarios:
-        start = _start(sc)
         w = wind if wind is not None else sc.wind_en
+        v = _vehicle_at_start(sc, w)
+        t_start, lat, lon, alt, course, tas = _start_of(v, w)
         kw = dict(airspeed_ms=22.0, bank_limit_deg=65.0) if sc.turn_radius_m is None else dict(
             turn_radius_m=sc.turn_radius_m, airspeed_ms=22.0)
-        plan = make_plan(start_lat=start[0], start_lon=start[1], start_alt_m=ALT_M, heading_deg=start[3],
+        plan = make_plan(start_lat=lat, start_lon=lon, start_alt_m=alt, heading_deg=course,
                          sensor_lat=SENSOR[0], sensor_lon=SENSOR[1], radius_m=sc.radius_m, loiter_alt_m=ALT_M,
-                         direction=sc.direction, turns=1, wind_ms=w, home=HOME, **kw)
+                         direction=sc.direction, turns=1, wind_ms=w, home=HOME, true_airspeed_ms=tas, **kw)
         turn_t = 2 * math.pi * plan.circle_radius_m / plan.groundspeed_ms
         secs = plan.expected_time_s * 2.0 + 2.5 * turn_t + 30.0
-        track = _fly(plan.mission.items, start, w, secs)
-        rep = check_track(plan, track, start_time_s=track.t_s[0])
+        track = _fly(v, plan.mission.items, secs)
+        rep = check_track(plan, track, start_time_s=t_start)
         lo, tr = rep.metrics.loiter, rep.metrics.transit
         sign = 1.0 if plan.direction == "cw" else -1.0
         naive = Mission((MissionItem(MAV_CMD_NAV_WAYPOINT, frame=0, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=HOME[2]),
@@ -113,10 +159,12 @@ def run(scenarios, wind=(0.0, 0.0)):
                          # that its flown radius can be measured
                          MissionItem(MAV_CMD_NAV_LOITER_UNLIM, param3=sign * round(sc.radius_m),
                                      lat_deg=SENSOR[0], lon_deg=SENSOR[1], alt_m=ALT_M)))
-        ntrack = _fly(naive.items, start, w, max(secs, 240.0))
+        nv = _vehicle_at_start(sc, w)  # deterministic: the same start state
+        nv.step(0.2)
+        ntrack = _fly(nv, naive.items, max(secs, 240.0))
         ncap, nR = _capture_on_flown_circle(ntrack, plan.direction)
-        rows.append(dict(name=sc.name, word=plan.path.word, enc=plan.encoding, ideal=plan.expected_time_s,
-                         flown=lo.capture_time_s if lo.captured else None, naive=ncap,
+        rows.append(dict(name=sc.name, word=plan.path.word, enc=plan.encoding, ideal=lo.planned_capture_time_s,
+                         end=plan.expected_time_s, flown=lo.capture_time_s if lo.captured else None, naive=ncap,
                          rms=tr.xtrack_rms_m, R=lo.radius_mean_m, asked=sc.radius_m, naive_R=nR,
                          passed=rep.passed, failed=rep.failed))
     return rows
@@ -127,7 +175,7 @@ def _fmt(v, f="{:.1f}"):
 
 
 def print_table(rows, calm=True, out=sys.stdout):
-    out.write(f"{'scenario':30s} {'path':4s} {'enc':9s} {'ideal':>6s} {'flown':>7s} {'naive':>7s} "
+    out.write(f"{'scenario':30s} {'path':4s} {'enc':9s} {'ideal':>6s} {'end':>6s} {'flown':>7s} {'naive':>7s} "
               f"{'xtRMS':>6s} {'R flown/asked':>14s} {'R err':>7s} {'arrival':>8s} {'naiveR':>7s}  check\n")
     missed = 0
     for r in rows:
@@ -140,7 +188,7 @@ def print_table(rows, calm=True, out=sys.stdout):
         abad = arr is None or abs(arr - 1.0) > 0.10
         m = lambda bad: "!" if (bad and calm) else " "  # noqa: E731
         missed += sum((slow, xt, rbad, abad)) if calm else 0
-        out.write(f"{r['name']:30s} {r['word']:4s} {r['enc']:9s} {r['ideal']:6.1f} {_fmt(r['flown']):>6s}{m(slow)} "
+        out.write(f"{r['name']:30s} {r['word']:4s} {r['enc']:9s} {r['ideal']:6.1f} {r['end']:6.1f} {_fmt(r['flown']):>6s}{m(slow)} "
                   f"{_fmt(r['naive']):>6s}  {r['rms']:5.1f}{m(xt)} {_fmt(r['R']):>6s}/{r['asked']:<6.0f}  "
                   f"{_fmt(rerr, '{:+.1f}'):>5s}%{m(rbad)} {_fmt(arr, '{:.2f}'):>7s}{m(abad)} {_fmt(r['naive_R']):>7s}  "
                   f"{'pass' if r['passed'] else 'FAIL ' + ','.join(r['failed'])}\n")

@@ -89,8 +89,9 @@ class DemoResult:
         flown = (lo.capture_time_s if lo is not None and lo.captured else
                  self.fly.capture_vehicle_s if self.fly.captured else None)
         flown_txt = f"{flown:.1f} s" if flown is not None else "not captured"
-        ratio = f" (x{flown / plan.expected_time_s:.2f})" if flown is not None and plan.expected_time_s > 0 else ""
-        lines.append(f"time to capture: planned {plan.expected_time_s:.1f} s, flown {flown_txt}{ratio}")
+        planned = lo.planned_capture_time_s if lo is not None else plan.expected_time_s
+        ratio = f" (x{flown / planned:.2f})" if flown is not None and planned > 0 else ""
+        lines.append(f"time to capture: planned {planned:.1f} s, flown {flown_txt}{ratio}")
         if tr is not None and tr.n_points:
             lines.append(f"transit cross-track: RMS {tr.xtrack_rms_m:.1f} m, max {tr.xtrack_max_m:.1f} m")
         if lo is not None and lo.radius_mean_m is not None:

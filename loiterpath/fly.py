@@ -221,6 +221,27 @@ def _wrap180(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
+def measured_true_airspeed(samples: Sequence[Any], wind_ms: Sequence[float] = (0.0, 0.0)) -> Optional[float]:
+    """Mean true airspeed (m/s) over telemetry samples: |ground velocity - wind| with the vertical
+    speed, from ``vn_ms``/``ve_ms``/``vd_ms`` (else ground speed and course); ``wind_ms`` (east,
+    north) m/s. None without samples or when it is not a flying speed (< 5 m/s)."""
+    we, wn = float(wind_ms[0]), float(wind_ms[1])
+    speeds = []
+    for s in samples:
+        vn, ve = getattr(s, "vn_ms", None), getattr(s, "ve_ms", None)
+        if vn is None or ve is None:
+            c = math.radians(s.course_deg)
+            vn, ve = s.groundspeed_ms * math.cos(c), s.groundspeed_ms * math.sin(c)
+        vd = getattr(s, "vd_ms", 0.0) or 0.0
+        v = math.sqrt((ve - we) ** 2 + (vn - wn) ** 2 + vd * vd)
+        if math.isfinite(v):
+            speeds.append(v)
+    if not speeds:
+        return None
+    tas = statistics.fmean(speeds)
+    return tas if tas >= 5.0 else None
+
+
 def measure_state(samples: Sequence[Any]) -> AircraftState:
     """AircraftState from consecutive TelemetrySamples (the last one is the state; rates by fit)."""
     if not samples:
@@ -447,6 +468,12 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 raise OperationError("cannot read the roll limit (ROLL_LIMIT_DEG / LIM_ROLL_CD) or cruise "
                                      "airspeed (AIRSPEED_CRUISE / TRIM_ARSPD_CM): give the turn radius")
             plan_kw.update(airspeed_ms=airspeed, bank_limit_deg=params.roll_limit_deg)
+        if "true_airspeed_ms" not in plan_kw:
+            tas = measured_true_airspeed(obs, plan_kw["wind_ms"])
+            if tas is not None:
+                plan_kw["true_airspeed_ms"] = tas
+                notes.append(f"times planned at the measured true airspeed {tas:.1f} m/s "
+                             "(ground velocity minus the given wind)")
         if params.l1_period_s is not None:
             plan_kw.setdefault("l1_period_s", params.l1_period_s)
         if params.l1_damping is not None:
@@ -655,5 +682,5 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
 
 
 __all__ = ["AircraftState", "FlyResult", "LatencyEstimate", "PredictedPose", "estimate_latency",
-           "fly_to_sensor", "loiter_item_index", "measure_state", "mission_round_trip", "on_circle",
+           "fly_to_sensor", "loiter_item_index", "measure_state", "measured_true_airspeed", "mission_round_trip", "on_circle",
            "predict_pose"]

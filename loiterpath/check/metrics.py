@@ -35,6 +35,7 @@ import numpy as np
 from ..errors import InputError
 from ..geo import LocalFrame, compass_to_math
 from ..mission.plan import Plan
+from ..mission.planner import groundspeed_on_track
 from .geometry import LEAD_IN_M, TWO_PI, distance_to_path, polar, tangent_heading, wrap_pi
 from .track import Track
 from .verdict import Thresholds
@@ -49,6 +50,32 @@ def _f(v) -> Optional[float]:
         return None
     v = float(v)
     return v if math.isfinite(v) else None
+
+
+def planned_capture_time_s(plan: Plan, band_m: float, heading_deg: float) -> float:
+    """Seconds from the mission start at which the *planned* flight meets the capture rule (within
+    ``band_m`` of the circle and ``heading_deg`` of its tangent, from then on): the event a flown
+    capture is timed against. The path ends on the circle with the tangent heading, so this is at
+    or a little before the path's end: the band is entered on the last arc or straight. Time along
+    the path at the plan's true airspeed in its wind, scaled to ``plan.expected_time_s``."""
+    path = plan.path
+    L = float(path.length)
+    T = float(plan.expected_time_s)
+    if L <= 0.0 or T <= 0.0:
+        return max(T, 0.0)
+    n = int(min(20000, max(200, math.ceil(L / 0.5))))
+    s = np.linspace(0.0, L, n + 1)
+    poses = path.pose_at(s)
+    r, bearing = polar(poses[:, 0], poses[:, 1])
+    herr = np.degrees(np.abs(wrap_pi(poses[:, 2] - tangent_heading(bearing, plan.direction))))
+    ok = (np.abs(r - float(plan.circle_radius_m)) <= band_m) & (herr <= heading_deg)
+    ok[-1] = True  # the path's end is on the circle, tangent (to rounding)
+    bad = np.flatnonzero(~ok)
+    i = int(bad[-1]) + 1 if bad.size else 0
+    mid = 0.5 * (poses[1:, 2] + poses[:-1, 2] + np.where(np.abs(np.diff(poses[:, 2])) > math.pi, TWO_PI, 0.0))
+    tas = float(plan.extra.get("true_airspeed_ms") or plan.groundspeed_ms)
+    dt = np.diff(s) / groundspeed_on_track(tas, tuple(plan.wind_ms), mid)
+    return T * float(np.sum(dt[:i])) / float(np.sum(dt))
 
 
 def _clean_dict(obj) -> dict:
@@ -132,8 +159,10 @@ class LoiterMetrics:
     """Arrival on and flight around the circle. Metres, seconds, degrees.
 
     ``reached_circle``: entered the radius band at all; ``captured``: held the band and the tangent
-    course for the hold time. ``capture_time_s`` counts from the mission start; ``time_ratio`` is it
-    over the plan's expected time. ``direction`` is from the sign of the angular rate about the
+    course for the hold time. ``capture_time_s`` counts from the mission start;
+    ``expected_time_s`` is the plan's time to the path's end and ``planned_capture_time_s`` the
+    time its own flight meets the same capture rule (:func:`planned_capture_time_s`, a little
+    earlier); ``time_ratio`` is the flown capture time over the planned one. ``direction`` is from the sign of the angular rate about the
     centre over the loiter phase (the phase after first entering the band when never captured);
     ``angular_rate_deg_s`` is signed (+ counter-clockwise). Radius statistics and ``turns_completed``
     (in the planned direction, negative when circling the other way) cover the loiter phase;
@@ -146,6 +175,7 @@ class LoiterMetrics:
     capture_t_s: Optional[float]
     capture_time_s: Optional[float]
     expected_time_s: float
+    planned_capture_time_s: float
     time_ratio: Optional[float]
     capture_lat: Optional[float]
     capture_lon: Optional[float]
@@ -394,6 +424,7 @@ def compute_metrics(plan: Plan, track: Track, limits: Thresholds, start_time_s: 
 
     # loiter phase
     exp_t = float(plan.expected_time_s)
+    cap_t = planned_capture_time_s(plan, limits.capture_band_m, limits.capture_heading_deg)
     lsl = slice(i_loit, i_end) if i_loit is not None else slice(0, 0)
     # samples of the phase near the circle (all of them once captured: the phase ends on leaving)
     near = np.abs(r[lsl] - R) <= exit_tol
@@ -424,7 +455,8 @@ def compute_metrics(plan: Plan, track: Track, limits: Thresholds, start_time_s: 
         reached_circle=reached, reached_t_s=_f(t[i_reach]) if reached else None,
         captured=captured, capture_t_s=_f(t[i_cap]) if captured else None,
         capture_time_s=_f(t[i_cap] - t0) if captured else None, expected_time_s=exp_t,
-        time_ratio=_f((t[i_cap] - t0) / exp_t) if captured and exp_t > 0 else None,
+        planned_capture_time_s=cap_t,
+        time_ratio=_f((t[i_cap] - t0) / cap_t) if captured and cap_t > 0 else None,
         capture_lat=_f(lat[i_cap]) if captured else None, capture_lon=_f(lon[i_cap]) if captured else None,
         capture_x_m=_f(x[i_cap]) if captured else None, capture_y_m=_f(y[i_cap]) if captured else None,
         n_points=nl, duration_s=float(np.sum(np.diff(t[lsl])[near[1:] & near[:-1]])) if nl >= 2 else 0.0,

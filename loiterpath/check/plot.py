@@ -97,7 +97,7 @@ def plot_report(plan: Plan, track: Track, report: Report, path: str | os.PathLik
                     label=f"worst transit error {tr.xtrack_max_m:.1f} m", zorder=7)
         if lo.captured:
             ax.plot([lo.capture_x_m], [lo.capture_y_m], "*", color="limegreen", mec="black", ms=17,
-                    label=f"capture at {lo.capture_time_s:.1f} s (plan {lo.expected_time_s:.1f} s)", zorder=8)
+                    label=f"capture at {lo.capture_time_s:.1f} s (plan {lo.planned_capture_time_s:.1f} s)", zorder=8)
         ax.set_aspect("equal", adjustable="box")
         ax.grid(True, color="0.9")
         ax.set_xlabel("east of the sensor (m)")

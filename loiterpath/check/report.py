@@ -85,8 +85,8 @@ class Report:
                 f"of {tr.planned_length_m:.0f} m, flown {tr.flown_length_m:.0f} m")
         if lo.captured:
             lines.append(
-                f"  loiter: captured at {lo.capture_time_s:.1f} s (expected {lo.expected_time_s:.1f} s, "
-                f"x{lo.time_ratio:.2f})" if lo.time_ratio is not None else
+                f"  loiter: captured at {lo.capture_time_s:.1f} s (planned {lo.planned_capture_time_s:.1f} s, "
+                f"x{lo.time_ratio:.2f}; path end {lo.expected_time_s:.1f} s)" if lo.time_ratio is not None else
                 f"  loiter: captured at {lo.capture_time_s:.1f} s")
         else:
             lines.append("  loiter: NOT captured" + ("" if lo.reached_circle else " (never reached the circle)"))

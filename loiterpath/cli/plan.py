@@ -57,6 +57,9 @@ def register(subparsers) -> None:
     a.add_argument("--airspeed", type=float, metavar="MS", help="airspeed (m/s); with --bank-limit "
                    "it sets the turn radius, with --turn-radius only the times")
     a.add_argument("--bank-limit", type=float, metavar="DEG", help="bank limit (deg), with --airspeed")
+    a.add_argument("--true-airspeed", type=float, metavar="MS",
+                   help="true airspeed the aircraft is measured to fly (m/s; default: --airspeed x EAS2TAS "
+                        "at the loiter altitude); sets the times and the bank-limited turn radius")
     a.add_argument("--wind-from", type=float, metavar="DEG", help="wind direction it blows FROM (compass deg)")
     a.add_argument("--wind-speed", type=float, metavar="MS", help="wind speed (m/s)")
     t = p.add_argument_group("target")
@@ -108,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             heading_deg=args.heading, sensor_lat=args.sensor[0], sensor_lon=args.sensor[1],
             radius_m=args.radius, loiter_alt_m=args.alt, turn_radius_m=args.turn_radius,
             airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, wind_ms=wind,
-            direction=args.direction, turns=args.turns, after=args.after, autopilot=args.autopilot,
+            true_airspeed_ms=args.true_airspeed, direction=args.direction, turns=args.turns, after=args.after, autopilot=args.autopilot,
             encoding=args.encoding, loiter_model=model, l1_period_s=args.l1_period, home=args.home,
         )
     except InputError as exc:
@@ -130,7 +133,7 @@ _OPTION_OF = {
     "turn_radius_m": "--turn-radius", "radius_m": "--radius", "loiter_alt_m": "--alt",
     "start_alt_m": "--from", "start_lat": "--from", "start_lon": "--from", "heading_deg": "--heading",
     "sensor_lat": "--sensor", "sensor_lon": "--sensor", "airspeed_ms": "--airspeed",
-    "bank_limit_deg": "--bank-limit", "wind_ms": "--wind-speed", "turns": "--turns",
+    "bank_limit_deg": "--bank-limit", "true_airspeed_ms": "--true-airspeed", "wind_ms": "--wind-speed", "turns": "--turns",
     "l1_period_s": "--l1-period", "home": "--home", "encoding": "--encoding",
 }
 _NAME_RE = re.compile(r"\b(" + "|".join(sorted(_OPTION_OF, key=len, reverse=True)) + r")\b")

@@ -76,7 +76,7 @@ def _check_lat_lon(lat: float, lon: float, name: str) -> None:
         check_lat_lon(lat, lon, name)
 
 
-def _groundspeed(airspeed: float, wind: tuple[float, float], theta) -> np.ndarray:
+def groundspeed_on_track(airspeed: float, wind: tuple[float, float], theta) -> np.ndarray:
     """Ground speed (m/s) holding a track of math heading ``theta`` at ``airspeed`` in ``wind``."""
     wx, wy = wind
     c, s = np.cos(theta), np.sin(theta)
@@ -95,7 +95,7 @@ def _path_time(path, airspeed: float, wind: tuple[float, float]) -> float:
     n = int(min(400, max(16, length / 5.0)))
     s = (np.arange(n) + 0.5) * (length / n)
     theta = path.pose_at(s)[:, 2]
-    return float(np.sum((length / n) / _groundspeed(airspeed, wind, theta)))
+    return float(np.sum((length / n) / groundspeed_on_track(airspeed, wind, theta)))
 
 
 def _circle_time(radius: float, direction: str, airspeed: float, wind: tuple[float, float]) -> float:
@@ -105,7 +105,7 @@ def _circle_time(radius: float, direction: str, airspeed: float, wind: tuple[flo
     n = 72
     phi = (np.arange(n) + 0.5) * (2.0 * math.pi / n)
     theta = tangent_heading(phi, direction)
-    return float(np.sum((2.0 * math.pi * radius / n) / _groundspeed(airspeed, wind, theta)))
+    return float(np.sum((2.0 * math.pi * radius / n) / groundspeed_on_track(airspeed, wind, theta)))
 
 
 #: Arcs sweeping less than this (deg) are dropped from the solved path before it is encoded: a
@@ -130,7 +130,8 @@ def _drop_sliver_arcs(path):
 def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading_deg: float,
               sensor_lat: float, sensor_lon: float, radius_m: float, loiter_alt_m: float,
               turn_radius_m: Optional[float] = None, airspeed_ms: Optional[float] = None,
-              bank_limit_deg: Optional[float] = None, wind_ms: Sequence[float] = (0.0, 0.0),
+              bank_limit_deg: Optional[float] = None, true_airspeed_ms: Optional[float] = None,
+              wind_ms: Sequence[float] = (0.0, 0.0),
               direction: str = "either", turns: float = 1, after: str = "loiter",
               autopilot: str = "ardupilot", encoding: Optional[str] = None,
               loiter_model: Optional[LoiterModel] = None, l1_period_s: float = 15.0,
@@ -145,7 +146,10 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     (compass). Either ``turn_radius_m`` (m; ``airspeed_ms`` optional, default 22 m/s, for times) or
     ``airspeed_ms`` + ``bank_limit_deg`` (deg) from which the radius is derived; ``airspeed_ms`` is
     the autopilot's (equivalent) airspeed, flown at ``EAS2TAS`` times that true airspeed at the
-    loiter altitude AMSL. ``wind_ms``: wind
+    loiter altitude AMSL, unless ``true_airspeed_ms`` gives the true airspeed the aircraft is
+    measured to fly (m/s; e.g. ground velocity minus wind: ArduPlane SITL holds 22 m/s cruise at
+    23.5 m/s true at 684 m, where 22 x EAS2TAS is 22.7), which then sets the times (the
+    bank-limited turn radius is sized for the faster of the two). ``wind_ms``: wind
     velocity (east, north) m/s. Target: ``sensor_lat``/``sensor_lon``, ``radius_m`` the circle to
     be *flown* (m), ``loiter_alt_m`` (m above home), ``direction`` "cw"/"ccw"/"either", ``turns``
     before ``after`` ("loiter": keep circling, or "rtl"). ``autopilot`` "ardupilot"/"px4";
@@ -208,6 +212,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         home_alt_amsl = home[2]
     alt_amsl = home_alt_amsl + loiter_alt_m
     tas_factor = eas2tas(alt_amsl)  # the autopilot holds equivalent airspeed
+    true_tas = None if true_airspeed_ms is None else _num("true_airspeed_ms", true_airspeed_ms, positive=True)
 
     # ---- speeds and turn radius ------------------------------------------------------------
     if turn_radius_m is not None:
@@ -216,10 +221,11 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         rho_req = _num("turn_radius_m", turn_radius_m, positive=True)
         if airspeed_ms is None:
             airspeed = DEFAULT_AIRSPEED_MS
-            notes.append(f"airspeed not given: times assume {airspeed:g} m/s")
+            if true_airspeed_ms is None:
+                notes.append(f"airspeed not given: times assume {airspeed:g} m/s")
         else:
             airspeed = _num("airspeed_ms", airspeed_ms, positive=True)
-        tas = airspeed * tas_factor
+        tas = airspeed * tas_factor if true_tas is None else true_tas
         wind_speed = math.hypot(*wind)
         if wind_speed >= tas:
             raise InputError(f"wind_ms: wind speed {wind_speed:g} m/s must be below the airspeed {tas:g} m/s")
@@ -235,8 +241,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
             raise InputError("give turn_radius_m, or airspeed_ms and bank_limit_deg")
         airspeed = _num("airspeed_ms", airspeed_ms, positive=True)
         _num("bank_limit_deg", bank_limit_deg)
-        tas = airspeed * tas_factor
-        tr = plan_turn_radius(tas, bank_limit_deg, wind, margin=_num("bank_margin", bank_margin, nonneg=True),
+        tas = airspeed * tas_factor if true_tas is None else true_tas
+        # the radius is sized for the faster of the two (a measured speed is one sample of it)
+        tr = plan_turn_radius(max(tas, airspeed * tas_factor), bank_limit_deg, wind, margin=_num("bank_margin", bank_margin, nonneg=True),
                               l1_period_s=l1_period_s, l1_damping=l1_damping)
         rho_req = tr.radius_m
         radius_info = {"source": tr.limited_by, "radius_m": tr.radius_m, "bank_radius_m": tr.bank_radius_m,
@@ -392,6 +399,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         "item_roles": list(enc.roles),
         "l1_distance_m": l1_distance_m(gs_max, l1_period_s, l1_damping),
         "true_airspeed_ms": tas,
+        "true_airspeed_source": "given" if true_tas is not None else "airspeed_ms x EAS2TAS",
         "sampling": ({"chord_tolerance_m": chord_tolerance_m, "min_spacing_m": min_spacing,
                       "arc_step_m": sampling.arc_step_m} if sampling is not None else None),
         "start_local": [x0, y0, theta0],

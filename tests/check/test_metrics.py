@@ -29,6 +29,10 @@ def test_perfect_track_passes_with_zero_error(plan_ccw):
     # |y| < R tan(20 deg) = 36.4 m before the path end
     exp = plan_ccw.expected_time_s
     assert exp - 36.4 / 22.0 - 0.15 <= lo.capture_time_s <= exp - 36.4 / 22.0 + 0.15
+    # the plan's own flight meets the same rule at the same time: the arrival ratio is 1
+    assert lo.expected_time_s == exp
+    assert lo.planned_capture_time_s == pytest.approx(exp - 36.4 / 22.0, abs=0.15)
+    assert lo.time_ratio == pytest.approx(1.0, abs=0.02)
     assert lo.radius_mean_m == pytest.approx(R, abs=0.3)
     assert lo.turns_completed == pytest.approx(2.0 + 36.4 / (2 * math.pi * R), abs=0.01)
     assert lo.alt_error_rms_m == 0.0

@@ -9,7 +9,8 @@ import pytest
 from link_support import HOME, make_mission
 
 from loiterpath.cli import main
-from loiterpath.fly import estimate_latency, loiter_lap_time_s, measure_state, on_circle, predict_pose
+from loiterpath.fly import (estimate_latency, loiter_lap_time_s, measure_state, measured_true_airspeed, on_circle,
+                            predict_pose)
 from loiterpath.geo import WGS84
 
 
@@ -46,6 +47,24 @@ def test_measure_state_turn_rate_and_clock():
     assert st.turn_rate_dps == pytest.approx(6.0)
     assert st.clock_rate == pytest.approx(20.0)
     assert st.groundspeed_ms == pytest.approx(20.0)
+
+
+def test_measured_true_airspeed_removes_the_wind():
+    # circling at 23.5 m/s true in a 5 m/s wind from the west (blowing east): ground speed varies
+    tas, wind = 23.5, (5.0, 0.0)
+    samples = []
+    for k in range(36):
+        h = math.radians(10.0 * k)  # compass heading of the air velocity
+        ve, vn = tas * math.sin(h) + wind[0], tas * math.cos(h) + wind[1]
+        samples.append(SimpleNamespace(vn_ms=vn, ve_ms=ve, vd_ms=0.0, course_deg=0.0, groundspeed_ms=0.0))
+    assert measured_true_airspeed(samples, wind) == pytest.approx(tas, rel=1e-12)
+    # without vn/ve: ground speed and course; and the vertical speed counts
+    calm = [_sample(0.0, HOME[0], HOME[1], 45.0, v=20.0)]
+    assert measured_true_airspeed(calm) == pytest.approx(20.0)
+    climbing = [SimpleNamespace(vn_ms=16.0, ve_ms=0.0, vd_ms=-12.0)]
+    assert measured_true_airspeed(climbing) == pytest.approx(20.0)
+    assert measured_true_airspeed([]) is None
+    assert measured_true_airspeed([_sample(0.0, HOME[0], HOME[1], 0.0, v=1.0)]) is None  # not flying
 
 
 def test_on_circle():

@@ -55,6 +55,22 @@ def test_end_to_end_ardupilot_arcs():
     assert not any(it.has_nan() for it in plan.mission.items)
 
 
+def test_true_airspeed_sets_the_times_and_never_shrinks_the_turn():
+    nominal = make_plan(**base_kwargs())
+    tas0 = nominal.extra["true_airspeed_ms"]
+    fast = make_plan(**base_kwargs(true_airspeed_ms=23.5))
+    assert fast.extra["true_airspeed_ms"] == 23.5 and fast.extra["true_airspeed_source"] == "given"
+    assert nominal.extra["true_airspeed_source"] == "airspeed_ms x EAS2TAS"
+    assert fast.expected_time_s == pytest.approx(fast.path.length / 23.5)
+    assert fast.turn_radius_m >= nominal.turn_radius_m
+    # a lower measured speed sets the times, but the turn is still sized for the nominal one
+    slow = make_plan(**base_kwargs(true_airspeed_ms=tas0 - 2.0))
+    assert slow.turn_radius_m == pytest.approx(nominal.turn_radius_m)
+    assert slow.expected_time_s == pytest.approx(slow.path.length / (tas0 - 2.0))
+    with pytest.raises(InputError, match="true_airspeed_ms"):
+        make_plan(**base_kwargs(true_airspeed_ms=-1.0))
+
+
 def test_plan_json_round_trip():
     plan = make_plan(**base_kwargs(encoding="waypoints"))
     back = Plan.from_json(plan.to_json())
