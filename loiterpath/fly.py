@@ -490,14 +490,17 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                              heading_deg=pose.heading_deg, **plan_kw)
             return pose, plan
 
-        report_progress(1, 5, "planning from the predicted pose")
-        (_, draft), _ = _timed(plan_from, state, 0.0)  # warms the planner's caches
-        # a second pass from another pose (no cache hit) measures planning time and the item count
-        (_, draft), t_plan = _timed(plan_from, state, 0.5 / max(state.clock_rate, 1e-3))
         try:
             in_auto = link.custom_mode is not None and link.custom_mode == mode_number(link, "AUTO")[0]
         except (InputError, OperationError):
             in_auto = False
+        if in_auto:
+            # ArduPlane would track a first waypoint leg from the running mission's target
+            plan_kw.setdefault("start_waypoint", True)
+        report_progress(1, 5, "planning from the predicted pose")
+        (_, draft), _ = _timed(plan_from, state, 0.0)  # warms the planner's caches
+        # a second pass from another pose (no cache hit) measures planning time and the item count
+        (_, draft), t_plan = _timed(plan_from, state, 0.5 / max(state.clock_rate, 1e-3))
         how = "probe" if latency_s is not None else calibration
         if how == "auto":
             how = "download" if in_auto else "upload"

@@ -53,6 +53,11 @@ Encodings (``docs/encodings.md`` has the reasoning):
     The path sampled into ``NAV_WAYPOINT`` (see :mod:`loiterpath.mission.sampling`), param2 0
     (the autopilot's own acceptance), the last at the arrival point.
 
+For both, a waypoint at the path's start can come first when the first item is a
+``NAV_WAYPOINT`` (a leg tracked as a line), so that the first leg does not run from an earlier
+mission's target (``START_ACCEPT_M``; ``start_waypoint``: always for a mission started in AUTO,
+by default only before a first straight).
+
 Then, for both: the target loiter at the sensor (ArduPilot ``NAV_LOITER_TURNS``: param1 turns,
 param3 signed commanded radius; PX4 ``NAV_LOITER_TIME``: param1 seconds), then
 ``NAV_LOITER_UNLIM`` at the same centre and signed radius, or ``NAV_RETURN_TO_LAUNCH`` when
@@ -118,6 +123,17 @@ MIN_LOITER_SWEEP_DEG = 0.5
 #: risk the extra circle when entered a few degrees off.
 MIN_FIRST_LOITER_SWEEP_DEG = 25.0
 
+#: Acceptance radius (m) of the path-start waypoint (0: the autopilot's own). ArduPlane tracks a
+#: waypoint leg from the previous waypoint, and for the first leg of a mission started while the
+#: aircraft is already in AUTO that is the old mission's target (e.g. a hold loiter's centre,
+#: ~100 m off the path: the demo once flew 101 m off its 1,300 m first straight). A waypoint at the
+#: path's start makes the first real leg start there. ArduPlane's own acceptance scales with the
+#: turn at the waypoint: coming from an old target far off the line it completes at once, coming
+#: along the line the aircraft passes it. Not wanted when the autopilot takes the aircraft's own
+#: position instead (entering AUTO from another mode): the aircraft rolls out of its current turn
+#: to reach the start (transit RMS 4.1 -> 6.2 m on a 6 s route out of a hold).
+START_ACCEPT_M = 0.0
+
 #: Before a turn reversal (an arc followed by an arc the other way) the exit marker is turned this
 #: much less far round, so that the loiter is left that much early: the bank takes about a second
 #: to reverse (roll lag and rate limit), during which the aircraft keeps turning the old way and
@@ -135,6 +151,7 @@ STRAIGHT_SHIFT_K = 1.0
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
 ROLE_CORNER = "arc-corner"  # a short first arc flown as a waypoint at its end
+ROLE_START = "path-start"  # the path's start, before a first leg that is tracked as a line
 ROLE_TARGET, ROLE_HOLD, ROLE_RTL = "target-loiter", "hold-loiter", "rtl"
 
 
@@ -206,6 +223,13 @@ class _Rows:
         self.x.append(float(x))
         self.y.append(float(y))
         self.roles.append(role)
+
+    def add_first(self, role: str, command: int, x: float, y: float, alt: float, p2: float = 0.0) -> None:
+        """Put an item before all others (params 1, 3, 4 zero)."""
+        self.cmd.insert(0, (command, 0.0, float(p2), 0.0, 0.0, float(alt)))
+        self.x.insert(0, float(x))
+        self.y.insert(0, float(y))
+        self.roles.insert(0, role)
 
     def items(self, frame: LocalFrame) -> list[MissionItem]:
         if not self.cmd:
@@ -350,14 +374,16 @@ def home_item(home: Sequence[float]) -> MissionItem:
 def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str, autopilot: str,
            alt_at, home: Sequence[float], sampling: Optional[Sampling] = None,
            arc_commanded_radius_m: Optional[float] = None, arc_nav_radius_m: Optional[float] = None,
-           groundspeed_ms: float = 0.0) -> Encoded:
+           groundspeed_ms: float = 0.0, start_waypoint: Optional[bool] = None) -> Encoded:
     """Build the whole mission for ``path`` and ``target`` in ``encoding`` for ``autopilot``.
 
     ``alt_at(s)``: altitude (m above home) at arc length ``s`` (m); ``home``: (lat, lon, alt AMSL)
     for ArduPilot's placeholder. ``sampling`` is required for ``waypoints``; the arc radii for
     ``arcs`` (commanded |radius| put in the items and the nav radius ArduPlane steers to, m);
     ``groundspeed_ms`` sets the straight ends' hand-over lead (``STRAIGHT_END_LEAD_S`` of flight;
-    0 leaves ArduPlane's automatic acceptance).
+    0 leaves ArduPlane's automatic acceptance). ``start_waypoint``: put a waypoint at the path's
+    start before a first waypoint leg (True: for a mission started while already in AUTO; False:
+    never; None: only before a first straight, the long leg an old target would skew most).
     """
     encoding = check_encoding(encoding, autopilot)
     if encoding == "arcs":
@@ -370,6 +396,12 @@ def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str
         if sampling is None:
             raise InputError("the waypoints encoding needs a sampling of the path")
         rows, pts = waypoints_rows(sampling)
+    first = rows.roles[0] if rows.roles else None
+    wanted = (first == ROLE_STRAIGHT) if start_waypoint is None else bool(start_waypoint)
+    if wanted and first is not None and rows.cmd[0][0] == MAV_CMD_NAV_WAYPOINT:
+        # the first leg is tracked as a line: make it start at the path's start (START_ACCEPT_M)
+        rows.add_first(ROLE_START, MAV_CMD_NAV_WAYPOINT, path.start[0], path.start[1], float(alt_at(0.0)),
+                       p2=quantize_acceptance_radius(START_ACCEPT_M, autopilot))
     target_rows(rows, target, autopilot)
     items = rows.items(frame)
     roles = list(rows.roles)

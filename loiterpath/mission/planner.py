@@ -139,7 +139,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
               max_climb_gradient: float = DEFAULT_MAX_CLIMB_GRADIENT,
               max_descent_gradient: Optional[float] = None, bank_margin: float = DEFAULT_BANK_MARGIN,
               chord_tolerance_m: float = DEFAULT_CHORD_TOLERANCE_M,
-              min_wp_spacing_m: Optional[float] = None) -> Plan:
+              min_wp_spacing_m: Optional[float] = None, start_waypoint: Optional[bool] = None) -> Plan:
     """Plan the shortest flyable route from the aircraft to a loiter over the sensor.
 
     Aircraft: ``start_lat``/``start_lon`` (deg), ``start_alt_m`` (m above home), ``heading_deg``
@@ -159,6 +159,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     placeholder (None: sea level, placeholder at the start). ``max_climb_gradient`` /
     ``max_descent_gradient``: altitude change per metre of path. ``bank_margin``: radius margin
     over the bank limit. ``chord_tolerance_m`` / ``min_wp_spacing_m``: waypoint sampling.
+    ``start_waypoint``: a waypoint at the path's start before a first waypoint leg (True for a
+    mission the vehicle will start while already in AUTO, where ArduPlane tracks that leg from the
+    old mission's target; None: only before a first straight; False: never).
 
     Raises :class:`InputError` naming the argument on bad input.
     """
@@ -201,6 +204,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         if len(home) != 3 or not all(math.isfinite(v) for v in home):
             raise InputError(f"home must be three finite numbers (lat, lon, alt AMSL m), got {home!r}")
         _check_lat_lon(home[0], home[1], "home")
+    if start_waypoint is not None and not isinstance(start_waypoint, bool):
+        raise InputError(f"start_waypoint must be True, False or None, got {start_waypoint!r}")
     if loiter_model is not None and not isinstance(loiter_model, LoiterModel):
         raise InputError(f"loiter_model must be a LoiterModel, got {type(loiter_model).__name__}")
     notes: list[str] = []
@@ -367,7 +372,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     home_t = home if home is not None else (start_lat, start_lon, 0.0)
     enc = encode(path, frame, target, encoding=encoding, autopilot=autopilot, alt_at=alt_at, home=home_t,
                  sampling=sampling, arc_commanded_radius_m=arc_cmd, arc_nav_radius_m=arc_nav,
-                 groundspeed_ms=gs_max)
+                 groundspeed_ms=gs_max, start_waypoint=start_waypoint)
     if autopilot == "px4":
         notes.append("PX4: fixed-wing missions need a landing unless MIS_TKO_LAND_REQ allows none")
     if after == "rtl" and autopilot == "ardupilot":

@@ -250,6 +250,27 @@ def test_waypoints_encoding_ardupilot_and_px4():
     x, y = FRAME.to_local(lat, lon)
     assert math.hypot(x - path.end[0], y - path.end[1]) < 0.01
     assert np.allclose([it.alt_m for it in px.mission.items[:n]], smp.alt_m)
+    # for a mission started in AUTO, the path's start comes first (autopilot's acceptance)
+    auto = encode(path, FRAME, target(), encoding="waypoints", autopilot="px4", alt_at=alt_at,
+                  home=HOME, sampling=smp, start_waypoint=True)
+    assert auto.roles[0] == "path-start" and len(auto.mission.items) == n + 3
+    x0, y0 = FRAME.to_local(auto.mission.items[0].lat_deg, auto.mission.items[0].lon_deg)
+    assert math.hypot(x0 - path.start[0], y0 - path.start[1]) < 0.01 and auto.mission.items[0].param2 == 0.0
+
+
+def test_path_start_waypoint_before_a_first_line():
+    """By default only a first straight gets the path's start before it; True: any first waypoint
+    leg (a corner too); never before a first loiter; False: never."""
+    kw = dict(encoding="arcs", autopilot="ardupilot", alt_at=alt_at, home=HOME,
+              arc_commanded_radius_m=ARC_CMD, arc_nav_radius_m=NAV)
+    straight = path_of("SR", [300.0, 90.0])
+    assert encode(straight, FRAME, target(), **kw).roles[:3] == ("home", "path-start", "straight-end")
+    assert "path-start" not in encode(straight, FRAME, target(), start_waypoint=False, **kw).roles
+    corner = path_of("RSR", [0.2 * RHO, 400.0, 90.0])  # an 11 deg first arc: a corner waypoint
+    assert encode(corner, FRAME, target(), **kw).roles[1] == "arc-corner"
+    assert encode(corner, FRAME, target(), start_waypoint=True, **kw).roles[1:3] == ("path-start", "arc-corner")
+    loiter = path_of("LSR", [60.0, 400.0, 90.0])
+    assert "path-start" not in encode(loiter, FRAME, target(), start_waypoint=True, **kw).roles
 
 
 def test_arcs_refused_for_px4():

@@ -71,6 +71,14 @@ def test_true_airspeed_sets_the_times_and_never_shrinks_the_turn():
         make_plan(**base_kwargs(true_airspeed_ms=-1.0))
 
 
+def test_start_waypoint_is_a_bool_or_none():
+    with pytest.raises(InputError, match="start_waypoint"):
+        make_plan(**base_kwargs(start_waypoint="yes"))
+    auto = make_plan(**base_kwargs(start_waypoint=True))
+    first = auto.extra["item_roles"][1]
+    assert first in ("path-start", "arc")  # a first loiter needs none
+
+
 def test_plan_json_round_trip():
     plan = make_plan(**base_kwargs(encoding="waypoints"))
     back = Plan.from_json(plan.to_json())
