@@ -31,6 +31,7 @@ import numpy as np
 from loiterpath.dubins.dbm import dbm_lengths_to_circle
 
 from loiterpath.dubins import shortest_path_to_circle, shortest_paths_to_circle
+from loiterpath.dubins._scalar import BACKEND
 
 # Paper, Table 1 (MATLAB, i7-8550U @ 1.8 GHz): seconds per problem.
 PAPER_ANALYTIC = (1.15e-4, 1.34e-4, 1.39e-4, 1.31e-4, 1.48e-4)
@@ -96,6 +97,7 @@ def main(argv=None) -> int:
 
     print(f"loiterpath solver benchmark ({pinned}; load average {os.getloadavg()[0]:.2f}; "
           f"numpy {np.__version__}; python {sys.version.split()[0]})")
+    print(f"circle solver backend: {BACKEND}")
     print(f"problems per column: scalar {n_scalar}, batch {n_batch}, DBM(360) {n_dbm}; best of {repeats} "
           f"interleaved repeats; direction 'either'; times in microseconds per problem "
           f"({'CPU' if args.cpu else 'wall-clock'} time)\n")

@@ -1,10 +1,10 @@
 """Fast path of the scalar solver: the plan's first pick, found with pruning, on plain floats.
 
 :func:`solve` returns what the full walk of the plan (``circle._solve_reference``) returns, bit for
-bit, whenever the candidate that walk picks first verifies (always seen); otherwise None, and the
-caller runs the full walk. It evaluates the same candidates with the same floating-point operations
-in the same order as :mod:`._families` (hand-inlined here for speed: each block names the function
-it mirrors; the bit-identity tests keep the copies in step), but
+bit, whenever the candidate that walk picks first verifies (always seen); otherwise it declines,
+and the caller runs the full walk. It evaluates the same candidates with the same floating-point
+operations in the same order as :mod:`._families` (hand-inlined here for speed: each block names the
+function it mirrors; the bit-identity tests keep the copies in step), but
 
 * evaluates CSC first (usually the shortest), then CC, then CCC (CCC only where the plan's rule,
   no candidate <= pi*rho, allows it), and keeps only the candidates within the tie threshold of
@@ -15,6 +15,13 @@ it mirrors; the bit-identity tests keep the copies in step), but
   final threshold, which is never larger than the running one, so the first pick is unchanged;
 * verifies only the first pick (plan order among those within the threshold of the shortest).
 
+:func:`solve` is written for numba's nopython mode and, with numba installed, compiled (see
+:mod:`._jit`; ``LOITERPATH_NO_JIT=1`` keeps it interpreted); the compiled and interpreted kernels
+give the same floats, bit for bit. So it takes the plan and :mod:`._families`' constants as
+arguments (:data:`TABLES`) and returns ``(slot, seg1, seg2, seg3)``: the plan slot of the pick
+(:data:`SLOTS` maps it to its sigma and codes) and its segment lengths (m), or slot
+:data:`DECLINED`. :func:`first_pick` is the Python entry; :func:`solve_rows` the batch's row loop.
+
 Frame: the target circle's centre is the origin, x east, y north, metres; headings radians from
 +x, counter-clockwise (as in :mod:`._families`).
 """
@@ -24,67 +31,109 @@ from __future__ import annotations
 import math
 from typing import Optional
 
+import numpy as np
+
 from . import _families as fam
+from . import _jit
 
 _sqrt = math.sqrt
 _atan2 = math.atan2
 _cos = math.cos
 _sin = math.sin
+_pow = math.pow  # x ** y of the original formulas; the exponent comes from the constants (below)
 _INF = math.inf
 _PI = math.pi
-_TWO_PI = fam.TWO_PI
-_SNAP = fam.ARC_SNAP
-_TOL_REL = fam.TOL_REL
-_TIE = fam.TIE_REL
 _EPS2 = 2.0 * 2.220446049250313e-16  # as in fam.tolerances
-_SQ3M = 2.0 - fam.SQRT3  # as in fam.ccc
-_SQ3P = 2.0 + fam.SQRT3
-_SIGN = fam.CODE_SIGN
-_SCALAR = fam.SCALAR
 
 Result = tuple[float, tuple[int, int, int], tuple[float, float, float]]
 
+#: Slot returned when the first pick does not verify (or there is no candidate).
+DECLINED = -1
+#: Slot returned by the compiled entries for a problem outside :func:`_in_range`.
+OUT_OF_RANGE = -2
+#: Group of a family in the kernel's tables, in the kernel's evaluation order.
+_GROUPS = ("empty", "arc", "csc", "cc", "ccc")
+#: The constants :func:`solve` reads (an argument, so a compiled kernel cached on disk never sees
+#: stale values of :mod:`._families`): 2 pi, ARC_SNAP, TOL_REL, TIE_REL, SQRT3, VERIFY_REL,
+#: VERIFY_FAR, and the exponents 2 and 3 of the original ``**`` (as data, LLVM cannot rewrite
+#: pow(x, 2.0) into x * x, which differs from the C library's pow in ~0.1% of cases).
+CONSTS = (fam.TWO_PI, fam.ARC_SNAP, fam.TOL_REL, fam.TIE_REL, fam.SQRT3, fam.VERIFY_REL, fam.VERIFY_FAR,
+          2.0, 3.0)
 
-def _tables(sigmas: tuple[float, ...]) -> tuple:
-    """The plan (:func:`._families.plan`) as :func:`solve` walks it: per family, the first output
-    ``(slot, sigma, codes)`` of each of its candidates (slot: position in the plan's output list;
-    a candidate's later outputs have the same length and later slots, so they are never the first
-    pick). Returns the families grouped (empty, arc, cc, csc, ccc), each entry
-    (circle index (0: s1 = +1, 1: s1 = -1), s1, second parameter, s1 * it > 0, outputs), CCC
-    outputs paired per root."""
-    first: dict = {}
-    order: list = []
-    slot = 0
+
+def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
+    """The plan (:func:`._families.plan`) as :func:`solve` walks it: (fams, outs, slots).
+
+    ``fams`` (5, 4, 6) ints: per group of :data:`_GROUPS` up to 4 families, each (s1, p, the
+    first slot of each of its candidates (-1 pads)); s1 = 0 ends a group; p is the second
+    parameter (sigma, or asg for CSC); for "empty", s1 = 1 and p = sigma. A candidate's first
+    output is the only one that can be the first pick (its later outputs have the same length and
+    later slots). CCC candidates come in pairs per root. ``outs`` (M, 4) floats: per slot its
+    sigma and the turn signs of its three codes; ``slots`` (M,): per slot (sigma, codes)."""
+    groups: dict = {name: [] for name in _GROUPS}
+    outs: list = []
+    slots: list = []
     for name, params, outputs in fam.plan(sigmas):
-        order.append((name, params))
+        first: dict = {}
         for i, codes, sigma in outputs:
-            first.setdefault((name, params, i), (slot, sigma, codes))
-            slot += 1
-    groups: dict = {"empty": [], "arc": [], "cc": [], "csc": [], "ccc": []}
-    for name, params in order:
-        if name == "empty":
-            groups[name].append((params[0], first[(name, params, 0)]))
-            continue
-        s1, p1 = params
-        outs = [first[(name, params, i)] for i in range({"arc": 1, "cc": 2, "csc": 4, "ccc": 4}[name])]
-        if name == "ccc":  # per root of fam.ccc, its two candidates
-            outs = ((outs[0], outs[1]), (outs[2], outs[3]))
-        else:
-            outs = tuple(outs)
-        groups[name].append((0 if s1 > 0 else 1, s1, p1, s1 * p1 > 0, outs))
-    return tuple(tuple(groups[k]) for k in ("empty", "arc", "cc", "csc", "ccc"))
+            first.setdefault(i, len(slots))
+            slots.append((sigma, codes))
+            outs.append((sigma, *(fam.CODE_SIGN[c] for c in codes)))
+        s1, p = (1.0, params[0]) if name == "empty" else params
+        firsts = [first[i] for i in range(len(first))]
+        groups[name].append((int(s1), int(p), *firsts, *[-1] * (4 - len(firsts))))
+    fams = tuple(tuple(rows + [(0, 0, -1, -1, -1, -1)] * (4 - len(rows))) for rows in groups.values())
+    return fams, tuple(outs), tuple(slots)
 
 
-_TABLES = {key: _tables(s) for key, s in (("ccw", (1.0,)), ("cw", (-1.0,)), ("either", (1.0, -1.0)))}
+def _arrays(fams: tuple, outs: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tables as the compiled kernel takes them (contiguous int64 / float64 arrays)."""
+    return (np.array(fams, dtype=np.int64), np.array(outs, dtype=np.float64),
+            np.array(CONSTS, dtype=np.float64))
 
 
+#: True when the kernel is compiled: numba available (:mod:`._jit`) and this module's bytecode
+#: not instrumented by a fuzzer (numba cannot compile that; the fuzzer explores the Python code).
+JIT: bool = _jit.JIT and not _jit.instrumented(_tables)
+#: Which backend runs, for reports.
+BACKEND: str = "interpreted (instrumented bytecode)" if _jit.JIT and not JIT else _jit.BACKEND
+njit = _jit.njit if JIT else (lambda fn: fn)
+
+_PLAN = {key: _tables(s) for key, s in (("ccw", (1.0,)), ("cw", (-1.0,)), ("either", (1.0, -1.0)))}
+#: Per direction: (sigma, codes) of each plan slot.
+SLOTS = {key: plan[2] for key, plan in _PLAN.items()}
+#: Per direction: the (fams, outs, consts) arguments of :func:`solve` as plain tuples (fast when
+#: interpreted) ...
+PY_TABLES = {key: (plan[0], plan[1], CONSTS) for key, plan in _PLAN.items()}
+#: ... and as the arguments of the entries used: arrays when compiled.
+TABLES = {key: _arrays(plan[0], plan[1]) for key, plan in _PLAN.items()} if JIT else PY_TABLES
+
+
+@njit
+def _verify(x: float, y: float, th: float, r: float, sigma: float, tol: float, htol: float) -> bool:
+    """fam.verify on floats: (x, y, th) is on the circle (within ``tol`` m) with the tangent heading
+    of ``sigma`` (within ``htol`` rad)."""
+    d = _sqrt(x * x + y * y)
+    ds = d if d > 0.0 else 1.0
+    ex = _cos(th) + sigma * y / ds
+    ey = _sin(th) - sigma * x / ds
+    return (abs(d - r) <= tol) & (ex * ex + ey * ey <= htol * htol)
+
+
+@njit
 def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
-          direction: str) -> Optional[Result]:
-    """(sigma, codes, segment lengths (m)) of the plan's first pick if it verifies, else None.
+          fams, outs, consts) -> tuple[int, float, float, float]:
+    """(slot, seg1, seg2, seg3 (m)) of the plan's first pick if it verifies, else (DECLINED, 0, 0, 0).
 
     Inputs: start pose (x0, y0 m; th0 rad), circle centre (cx, cy m), radius r (m) and turn radius
-    rho (m), finite, r and rho > 0; ``direction`` a key of the plan ("cw", "ccw", "either")."""
-    t_empty, t_arc, t_cc, t_csc, t_ccc = _TABLES[direction]
+    rho (m), finite, r and rho > 0; the direction's tables ``fams, outs, consts`` (:data:`TABLES`
+    or :data:`PY_TABLES`)."""
+    two_pi = consts[0]
+    arc_snap = consts[1]
+    tie = consts[3]
+    sq3 = consts[4]
+    two = consts[7]
+    three = consts[8]
     px = x0 - cx
     py = y0 - cy
     hx = _cos(th0)
@@ -95,9 +144,10 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     scale = d if d > r else r
     scale = scale if scale > rho else rho
     rnd = _EPS2 * (abs(x0) + abs(y0) + abs(cx) + abs(cy))
-    tol = _TOL_REL * scale + rnd
-    snap = _SNAP + 2.0 * tol / rho  # fam.snap_angle
-    # fam.context: the start circles (c1x, c1y, R1, power), s1 = +1 and -1 (s1*rho*v = +-(rho*v))
+    tol = consts[2] * scale + rnd
+    snap = arc_snap + 2.0 * tol / rho  # fam.snap_angle
+    # fam.context: the start circles (c1x, c1y, R1, power), s1 = +1 (L) and -1 (R)
+    # (s1*rho*v = +-(rho*v))
     cr = 2.0 * rho * (hx * py - hy * px)
     rhy = rho * hy
     rhx = rho * hx
@@ -107,7 +157,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     ry = py - rhx
     RL = _sqrt(lx * lx + ly * ly)
     RR = _sqrt(rx * rx + ry * ry)
-    circ = ((lx, ly, RL, d2 + cr), (rx, ry, RR, d2 - cr))
+    pL = d2 + cr
+    pR = d2 - cr
     # k = r - s*sigma*rho of the families (and r + s*sigma*rho of family_needed's CC test): one
     # of these two, exactly (the products with s*sigma = +-1 are exact)
     ke = r + rho
@@ -117,29 +168,61 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
 
     best = _INF  # the shortest candidate so far, and the tie threshold above it
     thr = _INF
-    keep: list = []  # candidates within the running threshold: (L, (slot, sigma, codes), segs)
-    add = keep.append
+    keep = []  # candidates within the running threshold: (L, slot, seg1, seg2, seg3)
 
     if abs(d - r) <= tol:  # the empty path (circle._solve_reference's on_circle test); rare
-        for sg, out in t_empty:
-            L, g1, g2, g3 = fam.empty(_SCALAR, px, py, hx, hy, r, sg, tol)[0]
+        for row in fams[0]:
+            if row[0] == 0:
+                break
+            sg = row[1]
+            # fam.empty
+            de = _sqrt(px * px + py * py)
+            ds = de if de > 0.0 else 1.0
+            ex = hx + sg * py / ds
+            ey = hy - sg * px / ds
+            ok = (abs(de - r) <= tol) & (ex * ex + ey * ey <= _pow(tol / r, two)) & (de > 0.0)
+            L = 0.0 if ok else _INF
             if L <= thr and L < _INF:
                 if L < best:
                     best = L
-                    thr = best + _TIE * (best + scale)
-                add((L, out, (g1, g2, g3)))
+                    thr = best + tie * (best + scale)
+                keep.append((L, row[2], 0.0, 0.0, 0.0))
     # single arcs, where a start circle touches the target (family_needed's test); rare
     if abs(RL - Ki) <= tol or abs(RL - Ke) <= tol or abs(RR - Ki) <= tol or abs(RR - Ke) <= tol:
-        for ci, s1, sg, plus, outs in t_arc:
-            c1x, c1y, R1, _ = circ[ci]
-            if not abs(R1 - (Ki if plus else Ke)) <= tol:
+        for row in fams[1]:
+            if row[0] == 0:
+                break
+            s1 = row[0]
+            sg = row[1]
+            if s1 > 0:
+                c1x = lx
+                c1y = ly
+                R1 = RL
+            else:
+                c1x = rx
+                c1y = ry
+                R1 = RR
+            if not abs(R1 - (Ki if s1 * sg > 0 else Ke)) <= tol:
                 continue
-            L, g1, g2, g3 = fam.single_arc(_SCALAR, c1x, c1y, R1, hx, hy, r, rho, s1, sg, tol)[0]
+            # fam.single_arc
+            k = r - s1 * sg * rho
+            K = abs(k)
+            if not ((abs(R1 - K) <= tol) & (K > 2.0 * tol)):
+                continue
+            f = sg if k >= 0.0 else -sg
+            ex = c1x / R1
+            ey = c1y / R1
+            bx = -f * ey
+            by = f * ex
+            t = _atan2(s1 * (hx * by - hy * bx), hx * bx + hy * by)  # fam.arc_angle
+            if t < 0.0:
+                t = t + two_pi
+            L = rho * (0.0 if t < snap or t > two_pi - snap else t)
             if L <= thr and L < _INF:
                 if L < best:
                     best = L
-                    thr = best + _TIE * (best + scale)
-                add((L, outs[0], (g1, g2, g3)))
+                    thr = best + tie * (best + scale)
+                keep.append((L, row[2], L, 0.0, 0.0))
 
     # CSC. fam.csc_ends: per end (tau, bsg) = (-1, -1), (-1, +1), (+1, -1), (+1, +1) the tangent
     # point b = bsg*m, whether it exists and the last arc arc3 (fam.csc_last, fam.csc_end)
@@ -154,15 +237,26 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     nme = -me
     nmi = -mi
     A0 = rho * ge
-    A1 = rho * (_TWO_PI - ge)
+    A1 = rho * (two_pi - ge)
     A2 = rho * (_PI + gi)
     A3 = rho * (_PI - gi)
     ntol = -tol
     pmin = -2.0 * rho * tol
     rho_sq = rho * rho
-    csnap = _SNAP * rho + 2.0 * tol
-    for ci, s1, asg, _, outs in t_csc:
-        c1x, c1y, _, power = circ[ci]
+    csnap = arc_snap * rho + 2.0 * tol
+    for row in fams[2]:
+        if row[0] == 0:
+            break
+        s1 = row[0]
+        asg = row[1]
+        if s1 > 0:
+            c1x = lx
+            c1y = ly
+            power = pL
+        else:
+            c1x = rx
+            c1y = ry
+            power = pR
         # fam.csc_line
         if not power >= pmin:
             continue
@@ -175,8 +269,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         cs = csnap / (la if la > rho else rho)  # fam.csc_snap
         t = _atan2(s1 * (hx * uy - hy * ux), hx * ux + hy * uy)  # fam.arc_angle
         if t < 0.0:
-            t = t + _TWO_PI
-        arc1 = rho * (0.0 if t < cs or t > _TWO_PI - cs else t)
+            t = t + two_pi
+        arc1 = rho * (0.0 if t < cs or t > two_pi - cs else t)
         if arc1 > thr:
             continue  # every candidate on this line is at least arc1 long
         # fam.csc_finish of the four ends
@@ -189,8 +283,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L <= thr:
                     if L < best:
                         best = L
-                        thr = best + _TIE * (best + scale)
-                    add((L, outs[0], (arc1, st, A0)))
+                        thr = best + tie * (best + scale)
+                    keep.append((L, row[2], arc1, st, A0))
             st = me - a
             if st >= ntol:
                 if st <= tol:
@@ -199,8 +293,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L <= thr:
                     if L < best:
                         best = L
-                        thr = best + _TIE * (best + scale)
-                    add((L, outs[1], (arc1, st, A1)))
+                        thr = best + tie * (best + scale)
+                    keep.append((L, row[3], arc1, st, A1))
         if xi:
             st = nmi - a
             if st >= ntol:
@@ -210,8 +304,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L <= thr:
                     if L < best:
                         best = L
-                        thr = best + _TIE * (best + scale)
-                    add((L, outs[2], (arc1, st, A2)))
+                        thr = best + tie * (best + scale)
+                    keep.append((L, row[4], arc1, st, A2))
             st = mi - a
             if st >= ntol:
                 if st <= tol:
@@ -220,26 +314,40 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L <= thr:
                     if L < best:
                         best = L
-                        thr = best + _TIE * (best + scale)
-                    add((L, outs[3], (arc1, st, A3)))
+                        thr = best + tie * (best + scale)
+                    keep.append((L, row[5], arc1, st, A3))
 
     # CC: family_needed's test, then fam.cc (k = r - s2*sigma*rho: ke where s1*sigma = +1)
     rho2 = 2.0 * rho
     tol2 = 2.0 * tol
     tol8 = 8.0 * tol
     rr4 = rho2 * rho2
-    snap_hi = _TWO_PI - snap
-    cc_e = (ke, Ke, Ke + rho2 + tol, abs(Ke - rho2) - tol)
-    cc_i = (ki, Ki, Ki + rho2 + tol, abs(Ki - rho2) - tol)
-    for ci, s1, sg, plus, pairs in t_cc:
-        k, K, hi, lo = cc_e if plus else cc_i
-        c1x, c1y, R1, _ = circ[ci]
-        if not (R1 <= hi and R1 >= lo):
+    snap_hi = two_pi - snap
+    for row in fams[3]:
+        if row[0] == 0:
+            break
+        s1 = row[0]
+        sg = row[1]
+        if s1 * sg > 0:
+            k = ke
+            K = Ke
+        else:
+            k = ki
+            K = Ki
+        if s1 > 0:
+            c1x = lx
+            c1y = ly
+            R1 = RL
+        else:
+            c1x = rx
+            c1y = ry
+            R1 = RR
+        if not (R1 <= K + rho2 + tol and R1 >= abs(K - rho2) - tol):
             continue
         KR = K + R1
         ysq4 = (rho2 - K + R1) * (rho2 + K - R1) * (KR - rho2) * (KR + rho2)
         R1s = R1 if R1 > 0.0 else 1.0
-        if not (K > tol2 and R1 > tol and ysq4 >= -(tol8 * (KR + rho2) ** 3)):
+        if not (K > tol2 and R1 > tol and ysq4 >= -(tol8 * _pow(KR + rho2, three))):
             continue
         ex = c1x / R1s
         ey = c1y / R1s
@@ -252,13 +360,19 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         yey = y * ey
         xey = x * ey
         yex = y * ex
-        # c2 = (x*ex - sgn*y*ey, x*ey + sgn*y*ex) for sgn = +1, -1 (sgn*y*v = +-(y*v) exactly)
-        for c2x, c2y, out in ((xex - yey, xey + yex, pairs[0]), (xex + yey, xey - yex, pairs[1])):
+        for j in range(2):
+            # c2 = (x*ex - sgn*y*ey, x*ey + sgn*y*ex) for sgn = +1, -1 (sgn*y*v = +-(y*v) exactly)
+            if j == 0:
+                c2x = xex - yey
+                c2y = xey + yex
+            else:
+                c2x = xex + yey
+                c2y = xey - yex
             tx = -s1 * (c2y - c1y)
             ty = s1 * (c2x - c1x)
             t = _atan2(s1 * (hx * ty - hy * tx), hx * tx + hy * ty)  # fam.arc_angle
             if t < 0.0:
-                t = t + _TWO_PI
+                t = t + two_pi
             a1 = rho * (0.0 if t < snap or t > snap_hi else t)
             if a1 > thr:
                 continue
@@ -266,31 +380,49 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
             by = f * c2x
             t = _atan2(s2 * (tx * by - ty * bx), tx * bx + ty * by)
             if t < 0.0:
-                t = t + _TWO_PI
+                t = t + two_pi
             a2 = rho * (0.0 if t < snap or t > snap_hi else t)
             L = a1 + a2
             if L <= thr:
                 if L < best:
                     best = L
-                    thr = best + _TIE * (best + scale)
-                add((L, out, (a1, a2, 0.0)))
+                    thr = best + tie * (best + scale)
+                keep.append((L, row[2 + j], a1, a2, 0.0))
 
     # CCC, only if no candidate so far is <= pi*rho (fam.ccc_floor; decided once, as the plan
     # does); fam.ccc's scalar branch (k = r - s1*sigma*rho: ki where s1*sigma = +1)
     if best > _PI * rho:
+        sq3m = 2.0 - sq3
+        sq3p = 2.0 + sq3
         p2 = 16.0 * rho * rho
         q4 = 0.25 * p2
         r4 = 4.0 * rho + tol
-        for ci, s1, sg, plus, roots in t_ccc:
-            k, K = (ki, Ki) if plus else (ke, Ke)
-            c1x, c1y, R1, _ = circ[ci]
+        for row in fams[4]:
+            if row[0] == 0:
+                break
+            s1 = row[0]
+            sg = row[1]
+            if s1 * sg > 0:
+                k = ki
+                K = Ki
+            else:
+                k = ke
+                K = Ke
+            if s1 > 0:
+                c1x = lx
+                c1y = ly
+                R1 = RL
+            else:
+                c1x = rx
+                c1y = ry
+                R1 = RR
             dm = R1 - K
             if not (abs(dm) <= r4 and K > tol2 and R1 > tol):  # (also family_needed's test)
                 continue
             dp = R1 + K
             dpr = dp + rho
-            delta = (_SQ3M * R1 * R1 + _SQ3P * K * K - q4) * (_SQ3P * R1 * R1 + _SQ3M * K * K - q4)
-            if not delta >= -tol * (dp + rho2) ** 2 * dpr:
+            delta = (sq3m * R1 * R1 + sq3p * K * K - q4) * (sq3p * R1 * R1 + sq3m * K * K - q4)
+            if not delta >= -tol * _pow(dp + rho2, two) * dpr:
                 continue
             s4 = 4.0 * K * R1
             sq = 4.0 * _sqrt(delta if delta > 0.0 else 0.0)
@@ -316,9 +448,21 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
             ey = c1y / R1
             f = sg if k >= 0.0 else -sg
             s2 = -s1
-            vlo, vhi = (va, vb) if va <= vb else (vb, va)
-            wlo, whi = (wa, wb) if wa <= wb else (wb, wa)
-            for v, w, pairs in ((vlo, whi, roots[0]), (vhi, wlo, roots[1])):
+            if va <= vb:
+                vlo = va
+                vhi = vb
+            else:
+                vlo = vb
+                vhi = va
+            if wa <= wb:
+                wlo = wa
+                whi = wb
+            else:
+                wlo = wb
+                whi = wa
+            for root in range(2):  # (vlo, whi), then (vhi, wlo)
+                v = vlo if root == 0 else vhi
+                w = whi if root == 0 else wlo
                 if v <= w:  # Newton step on the smaller unknown
                     dz = 6.0 * v + bv
                     step = (3.0 * v * v + bv * v + cv) / dz if dz != 0.0 else 0.0
@@ -348,16 +492,23 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 sey = schi * ey
                 cey = cchi * ey
                 sex = schi * ex
-                # c3 = K * (cchi*ex - sgn*schi*ey, cchi*ey + sgn*schi*ex), sgn = +1, -1
-                for c3x, c3y, sgn, out in ((K * (cex - sey), K * (cey + sex), 1.0, pairs[0]),
-                                           (K * (cex + sey), K * (cey - sex), -1.0, pairs[1])):
+                for j in range(2):
+                    # c3 = K * (cchi*ex - sgn*schi*ey, cchi*ey + sgn*schi*ex), sgn = +1, -1
+                    if j == 0:
+                        c3x = K * (cex - sey)
+                        c3y = K * (cey + sex)
+                        sgn = 1.0
+                    else:
+                        c3x = K * (cex + sey)
+                        c3y = K * (cey - sex)
+                        sgn = -1.0
                     c2x = 0.5 * (c1x + c3x) - sgn * (c3y - c1y) * hd / dd
                     c2y = 0.5 * (c1y + c3y) + sgn * (c3x - c1x) * hd / dd
                     ax = -s1 * (c2y - c1y)
                     ay = s1 * (c2x - c1x)
                     t = _atan2(s1 * (hx * ay - hy * ax), hx * ax + hy * ay)  # fam.arc_angle
                     if t < 0.0:
-                        t = t + _TWO_PI
+                        t = t + two_pi
                     a1 = rho * (0.0 if t < snap or t > snap_hi else t)
                     if a1 > thr:
                         continue
@@ -365,7 +516,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                     by = s2 * (c3x - c2x)
                     t = _atan2(s2 * (ax * by - ay * bx), ax * bx + ay * by)
                     if t < 0.0:
-                        t = t + _TWO_PI
+                        t = t + two_pi
                     a2 = rho * (0.0 if t < snap or t > snap_hi else t)
                     a12 = a1 + a2
                     if a12 > thr:
@@ -374,49 +525,105 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                     gy = f * c3x
                     t = _atan2(s1 * (bx * gy - by * gx), bx * gx + by * gy)
                     if t < 0.0:
-                        t = t + _TWO_PI
+                        t = t + two_pi
                     a3 = rho * (0.0 if t < snap or t > snap_hi else t)
                     L = a12 + a3
                     if L <= thr:
                         if L < best:
                             best = L
-                            thr = best + _TIE * (best + scale)
-                        add((L, out, (a1, a2, a3)))
+                            thr = best + tie * (best + scale)
+                        keep.append((L, row[2 + 2 * root + j], a1, a2, a3))
 
     # The first pick: the earliest slot within the tie threshold of the shortest.
-    thr = best + _TIE * (best + scale)
-    pick = None
+    thr = best + tie * (best + scale)
+    pick = -1
     first = 1 << 30
-    for cand in keep:
-        if cand[0] <= thr and cand[0] < _INF and cand[1][0] < first:
-            pick = cand
-            first = cand[1][0]
-    if pick is None:
-        return None
-    L, (_, sigma, codes), segs = pick
+    for n in range(len(keep)):
+        cand = keep[n]
+        if cand[0] <= thr and cand[0] < _INF and cand[1] < first:
+            pick = n
+            first = cand[1]
+    if pick < 0:
+        return DECLINED, 0.0, 0.0, 0.0
+    L, slot, g1, g2, g3 = keep[pick]
+    out = outs[slot]
     # fam.integrate
     x = px
     y = py
     th = th0
     c0 = hx
     s0 = hy
-    for c, ln in zip(codes, segs):
-        s = _SIGN[c]
+    for n in range(3):
+        s = out[1 + n]
+        ln = g1 if n == 0 else (g2 if n == 1 else g3)
         if s == 0:
             x = x + ln * c0
             y = y + ln * s0
             th = th + s * ln / rho
         else:
             th = th + s * ln / rho
-            c2 = _cos(th)
-            s2 = _sin(th)
-            x = x + s * rho * (s2 - s0)
-            y = y - s * rho * (c2 - c0)
-            c0 = c2
-            s0 = s2
+            cn = _cos(th)
+            sn = _sin(th)
+            x = x + s * rho * (sn - s0)
+            y = y - s * rho * (cn - c0)
+            c0 = cn
+            s0 = sn
     # fam.tolerances' verification tolerances, at relax = 1 (VERIFY_RELAX[0])
-    vtol = fam.VERIFY_REL * (r if r > rho else rho) + fam.VERIFY_FAR * d + 10.0 * rnd
+    vtol = consts[5] * (r if r > rho else rho) + consts[6] * d + 10.0 * rnd
     htol = 2.0 * snap + 2.0 * tol / r
-    if fam.verify(_SCALAR, x, y, th, r, sigma, vtol, htol + 2.0 * snap / r * L):
-        return sigma, codes, segs
-    return None
+    if _verify(x, y, th, r, out[0], vtol, htol + 2.0 * snap / r * L):
+        return slot, g1, g2, g3
+    return DECLINED, 0.0, 0.0, 0.0
+
+
+#: The compiled kernel matches the interpreted one bit for bit and, like it, raises nothing, for
+#: problems within these bounds (no product or ``pow`` overflows, no divisor underflows to 0):
+#: radii >= _TINY m, |x0| + |y0| + |cx| + |cy| + r + rho <= _HUGE m. Outside (never in practice),
+#: the compiled entries return OUT_OF_RANGE and the callers run the interpreted kernel / numpy.
+_TINY = 1e-60
+_HUGE = 1e60
+
+
+@njit
+def _in_range(x0: float, y0: float, cx: float, cy: float, r: float, rho: float) -> bool:
+    """True if the problem is within the bounds above."""
+    return r >= _TINY and rho >= _TINY and abs(x0) + abs(y0) + abs(cx) + abs(cy) + r + rho <= _HUGE
+
+
+@njit
+def _checked(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+             fams, outs, consts) -> tuple[int, float, float, float]:
+    """:func:`solve` within :func:`_in_range`, else (OUT_OF_RANGE, 0, 0, 0)."""
+    if not _in_range(x0, y0, cx, cy, r, rho):
+        return OUT_OF_RANGE, 0.0, 0.0, 0.0
+    return solve(x0, y0, th0, cx, cy, r, rho, fams, outs, consts)
+
+
+@njit
+def solve_rows(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, slot, seg) -> None:
+    """The batch's row loop (compiled): per row i of the (n,) float arrays (as for :func:`solve`),
+    ``slot[i]`` ((n,) int64: plan slot, DECLINED or OUT_OF_RANGE) and ``seg[i]`` ((n, 3) m)."""
+    for i in range(x0.shape[0]):
+        s, g1, g2, g3 = _checked(x0[i], y0[i], th0[i], cx[i], cy[i], r[i], rho[i], fams, outs, consts)
+        slot[i] = s
+        seg[i, 0] = g1
+        seg[i, 1] = g2
+        seg[i, 2] = g3
+
+
+_entry = _checked if JIT else solve
+_interpreted = getattr(solve, "py_func", solve)
+
+
+def first_pick(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+               direction: str) -> Optional[Result]:
+    """(sigma, codes, segment lengths (m)) of the plan's first pick if it verifies, else None (the
+    caller then runs the full walk). Inputs as for :func:`solve` (floats), ``direction`` "cw",
+    "ccw" or "either"; the compiled kernel where it applies, else the interpreted one."""
+    slot, g1, g2, g3 = _entry(x0, y0, th0, cx, cy, r, rho, *TABLES[direction])
+    if slot == OUT_OF_RANGE:
+        slot, g1, g2, g3 = _interpreted(x0, y0, th0, cx, cy, r, rho, *PY_TABLES[direction])
+    if slot < 0:
+        return None
+    sigma, codes = SLOTS[direction][slot]
+    return sigma, codes, (g1, g2, g3)

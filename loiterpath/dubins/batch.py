@@ -2,7 +2,10 @@
 
 Same closed-form candidates as :func:`loiterpath.dubins.shortest_path_to_circle` (the formulas live
 once in :mod:`._families`), evaluated with numpy over all problems; results agree with the scalar
-solver bit for bit. Frame: local, x east, y north, metres; headings radians from +x, CCW.
+solver bit for bit. With numba installed (:mod:`._jit`, :data:`._scalar.JIT`) the rows run through
+the scalar solver's compiled kernel instead (:func:`._scalar.solve_rows`), with the same results;
+the rows it declines (a first pick that does not verify; never seen) go through numpy. Frame:
+local, x east, y north, metres; headings radians from +x, CCW.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _families as fam
-from . import _inputs
+from . import _inputs, _scalar
 from .path import DubinsPath, Segment
 
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
@@ -201,6 +204,26 @@ def _solve_chunk(x0, y0, th0, cx, cy, r, rho, direction):
     return sig_arr[chosen], code_arr[chosen], _segments(store, chosen, np.arange(n)).T
 
 
+def _solve_numpy(cols: tuple, direction: str, sigma: np.ndarray, codes: np.ndarray, seg: np.ndarray,
+                 rows: np.ndarray | None = None) -> None:
+    """Fill ``sigma`` (n,), ``codes`` (n, 3) and ``seg`` (n, 3) (m) with :func:`_solve_chunk` on the
+    problems ``cols`` (x0, y0, th0, cx, cy, r, rho, each (n,)), on ``rows`` only (sorted indices)
+    if given. Chunks are those of the whole batch, so an unverified problem raises the same error
+    whichever rows are solved here."""
+    n = cols[0].shape[0]
+    step = -(-n // max(1, -(-n // _CHUNK)))  # equal chunks of at most _CHUNK rows
+    for lo in range(0, n, max(step, 1)):
+        hi = min(n, lo + step)
+        if rows is None:
+            sel = slice(lo, hi)
+        else:
+            a, b = np.searchsorted(rows, (lo, hi))
+            if a == b:
+                continue
+            sel = rows[a:b]
+        sigma[sel], codes[sel], seg[sel] = _solve_chunk(*(c[sel] for c in cols), direction)
+
+
 def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str = "either") -> BatchPaths:
     """Shortest paths from ``starts`` (N, 3) of x, y, theta to circles ``centers`` ((N, 2) or (2,)),
     ``radii`` ((N,) or scalar, m), flown at ``turn_radii`` ((N,) or scalar, m), arriving tangent
@@ -218,18 +241,23 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
         raise ValueError("radii must be > 0")
     if np.any(rho <= 0.0):
         raise ValueError("turn_radii must be > 0")
-    sigma = np.empty(n)
-    codes = np.zeros((n, 3), dtype=np.int64)
-    seg = np.zeros((n, 3))
-    step = -(-n // max(1, -(-n // _CHUNK)))  # equal chunks of at most _CHUNK rows
-    for lo in range(0, n, max(step, 1)):
-        hi = min(n, lo + step)
-        sl = slice(lo, hi)
-        sigma[sl], codes[sl], seg[sl] = _solve_chunk(
-            np.ascontiguousarray(st[sl, 0]), np.ascontiguousarray(st[sl, 1]),
-            np.ascontiguousarray(st[sl, 2]), np.ascontiguousarray(ce[sl, 0]),
-            np.ascontiguousarray(ce[sl, 1]), np.ascontiguousarray(r[sl]),
-            np.ascontiguousarray(rho[sl]), direction)
+    cols = tuple(np.ascontiguousarray(a) for a in (st[:, 0], st[:, 1], st[:, 2], ce[:, 0], ce[:, 1], r, rho))
+    if _scalar.JIT:
+        slot = np.empty(n, dtype=np.int64)
+        seg = np.empty((n, 3))
+        _scalar.solve_rows(*cols, *_scalar.TABLES[direction], slot, seg)
+        _, code_arr, sig_arr, _, _ = _LAYOUTS[direction]
+        declined = slot < 0
+        picked = np.where(declined, 0, slot)
+        sigma = sig_arr[picked]
+        codes = code_arr[picked]
+        if declined.any():
+            _solve_numpy(cols, direction, sigma, codes, seg, np.flatnonzero(declined))
+    else:
+        sigma = np.empty(n)
+        codes = np.zeros((n, 3), dtype=np.int64)
+        seg = np.zeros((n, 3))
+        _solve_numpy(cols, direction, sigma, codes, seg)
     # Drop zero-length pieces, keeping flight order.
     keep = (codes > 0) & (seg > 0.0)
     order = np.argsort(~keep, axis=1, kind="stable")

@@ -4,8 +4,9 @@ After Z. Chen, "On Dubins paths to a circle", Automatica 117 (2020): the optimum
 RLR, LRL, RSR, RSL, LSR, LSL, SR, SL, RL, LR, R, L (or empty). Every family's candidate arrival
 configurations are generated in closed form (:mod:`._families`), each candidate is verified by
 integrating its segments, and the shortest is kept. Constant time, no search over arrival angles.
-The candidates are evaluated by :func:`._scalar.solve` (pruned, bit-identical to the full walk
-:func:`_solve_reference`, which it falls back to if its pick does not verify).
+The candidates are evaluated by :func:`._scalar.first_pick` (pruned, bit-identical to the full walk
+:func:`_solve_reference`, which it falls back to if its pick does not verify; compiled with numba
+when installed, see :mod:`._jit`).
 
 Frame: local, x east, y north, metres; heading theta radians from +x, counter-clockwise.
 """
@@ -23,7 +24,7 @@ from .path import DubinsPath, Segment
 _SIGMAS = {"ccw": (1.0,), "cw": (-1.0,), "either": (1.0, -1.0)}
 _DIRECTION = {1.0: "ccw", -1.0: "cw"}
 _PLANS = {key: fam.plan(s) for key, s in _SIGMAS.items()}
-_NUMBER = (float, int)
+_NUMBER = frozenset((float, int, np.float64, np.float32))
 
 
 def _fast_floats(start, center, radius, turn_radius) -> tuple[float, ...] | None:
@@ -38,23 +39,18 @@ def _fast_floats(start, center, radius, turn_radius) -> tuple[float, ...] | None
         return None
     x0, y0, th0 = start
     cx, cy = center
-    if (type(x0) is float and type(y0) is float and type(th0) is float and type(cx) is float
-            and type(cy) is float and type(radius) is float and type(turn_radius) is float):
-        # all plain floats (the common case): a finite sum means all are finite (an inf or nan
-        # anywhere makes it inf or nan; a sum that overflows only sends the caller the slow way)
-        if not (math.isfinite(x0 + y0 + th0 + cx + cy + radius + turn_radius) and radius > 0.0
-                and turn_radius > 0.0):
-            return None
-        return x0, y0, th0, cx, cy, radius, turn_radius
     vals = (x0, y0, th0, cx, cy, radius, turn_radius)
-    for v in vals:
-        if type(v) not in _NUMBER and not isinstance(v, np.floating):
-            return None
-    vals = tuple(float(v) for v in vals)
-    for v in vals:
-        if not math.isfinite(v):
-            return None
-    if not (vals[5] > 0.0 and vals[6] > 0.0):
+    if not (type(x0) is float and type(y0) is float and type(th0) is float and type(cx) is float
+            and type(cy) is float and type(radius) is float and type(turn_radius) is float):
+        for v in vals:  # numbers (numpy floats included), as floats
+            if type(v) not in _NUMBER and not isinstance(v, np.floating):
+                return None
+        vals = tuple(map(float, vals))
+        x0, y0, th0, cx, cy, radius, turn_radius = vals
+    # a finite sum means all are finite (an inf or nan anywhere makes it inf or nan; a sum that
+    # overflows only sends the caller the slow way)
+    if not (math.isfinite(x0 + y0 + th0 + cx + cy + radius + turn_radius) and radius > 0.0
+            and turn_radius > 0.0):
         return None
     return vals
 
@@ -82,13 +78,13 @@ _OPS = fam.SCALAR
 _INF = fam.INF
 _NEW = object.__new__
 _KINDS = fam.CODE_KIND
-_fast_solve = _scalar.solve
+_fast_solve = _scalar.first_pick
 
 
 def _solve_reference(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
                      direction: str) -> tuple[float, tuple[int, int, int], tuple[float, float, float]]:
     """(sigma, codes, segment lengths) of the shortest verified candidate (floats), by the full
-    walk of the plan, without pruning: the fallback of :func:`._scalar.solve` (the fast path used
+    walk of the plan, without pruning: the fallback of :func:`._scalar.first_pick` (the fast path used
     by :func:`shortest_path_to_circle`) and the reference it is tested against.
 
     The same families, formulas (:mod:`._families`), candidate order and selection as the batch

@@ -379,9 +379,13 @@ def test_far_starts_end_on_the_circle(ratio):
 def test_unverifiable_problem_is_a_value_error_when_ill_conditioned(monkeypatch):
     """If no candidate verified (never seen), a problem far beyond 1e6 radii is reported as
     ill-conditioned (ValueError naming the ratio); a well-conditioned one stays an internal error."""
-    from loiterpath.dubins import _families
+    from loiterpath.dubins import _families, _scalar
 
     monkeypatch.setattr(_families, "verify", lambda ops, x, *a: np.zeros(np.shape(x), bool) if np.ndim(x) else False)
+    # the fast kernel's verification may be compiled (numba), out of the patch's reach: make it
+    # decline, as it does when its pick does not verify (test_scalar_fast shows that it does)
+    monkeypatch.setattr(_scalar, "_entry", lambda *a: (_scalar.DECLINED, 0.0, 0.0, 0.0))
+    monkeypatch.setattr(_scalar, "solve_rows", lambda *a: a[-2].fill(_scalar.DECLINED))
     far = ((-4e5, 1.9, 0.0), (0.0, 0.0), 1e-3, 1.5e-3)
     with pytest.raises(ValueError, match=r"ill-conditioned.*4e\+08 times min\(radius, turn_radius\)"):
         shortest_path_to_circle(*far, "cw")

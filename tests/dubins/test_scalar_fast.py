@@ -1,5 +1,6 @@
 """The scalar solver's fast path (pruned evaluation, :mod:`loiterpath.dubins._scalar`) against the
-full walk of the plan (no pruning), bit for bit; and DubinsPath's lazily integrated junction poses."""
+full walk of the plan (no pruning), bit for bit; its compiled kernel (numba, when installed) against
+the interpreted one; and DubinsPath's lazily integrated junction poses."""
 
 from __future__ import annotations
 
@@ -13,8 +14,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from loiterpath.dubins import DubinsPath, Segment, shortest_path_to_circle
-from loiterpath.dubins import _scalar, circle
+from loiterpath.dubins import DubinsPath, Segment, shortest_path_to_circle, shortest_paths_to_circle
+from loiterpath.dubins import _scalar, batch, circle
 from loiterpath.dubins.path import advance
 from reference import RATIO_REGIMES, START_REGIMES, random_suite
 
@@ -24,7 +25,7 @@ DIRECTIONS = ("cw", "ccw", "either")
 def _both(start, center, r, rho, direction):
     """(fast path, full walk) on plain floats; the fast path may decline (None)."""
     args = (*map(float, start), *map(float, center), float(r), float(rho), direction)
-    return _scalar.solve(*args), circle._solve_reference(*args)
+    return _scalar.first_pick(*args), circle._solve_reference(*args)
 
 
 def _assert_same(start, center, r, rho):
@@ -77,14 +78,134 @@ def test_fast_path_on_ties_and_degenerate_cases(start, r, rho):
 
 
 def test_fast_path_declines_when_its_pick_does_not_verify(monkeypatch):
-    """If the first pick fails verification the fast path returns None (the caller then runs the
-    full walk, which tries the next candidates)."""
-    from loiterpath.dubins import _families
+    """If the first pick fails verification the kernel declines (first_pick returns None; the
+    caller then runs the full walk, which tries the next candidates). Shown on the interpreted
+    kernel, whose verification can be patched (the compiled one has it compiled in)."""
+    args = (3.0, 4.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    kernel = getattr(_scalar.solve, "py_func", _scalar.solve)
+    tables = _scalar.PY_TABLES["cw"]
+    assert kernel(*args, *tables)[0] >= 0
+    monkeypatch.setattr(_scalar, "_verify", lambda *a: False)
+    assert kernel(*args, *tables) == (_scalar.DECLINED, 0.0, 0.0, 0.0)
+    monkeypatch.setattr(_scalar, "_entry", kernel)
+    monkeypatch.setattr(_scalar, "TABLES", _scalar.PY_TABLES)
+    assert _scalar.first_pick(*args, "cw") is None
 
-    args = (3.0, 4.0, 0.0, 0.0, 0.0, 1.0, 1.0, "cw")
-    assert _scalar.solve(*args) is not None
-    monkeypatch.setattr(_families, "verify", lambda ops, *a: False)
-    assert _scalar.solve(*args) is None
+
+def _declining(kernel, declined):
+    """``kernel`` (a solve-like entry) declining where ``declined(x0)`` holds."""
+    def entry(x0, *rest):
+        return (_scalar.DECLINED, 0.0, 0.0, 0.0) if declined(x0) else kernel(x0, *rest)
+    return entry
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+def test_callers_fall_back_when_the_kernel_declines(monkeypatch, direction):
+    """A declined problem goes through the full walk (scalar) or the numpy solver (batch), with the
+    same results as when it does not decline."""
+    rng = np.random.default_rng(11)
+    n = 300
+    starts = np.column_stack([rng.uniform(-400, 400, n), rng.uniform(-400, 400, n), rng.uniform(-7, 7, n)])
+    centers = rng.uniform(-50, 50, (n, 2))
+    r, rho = rng.uniform(5, 200, n), rng.uniform(5, 200, n)
+    want = shortest_paths_to_circle(starts, centers, r, rho, direction)
+    singles = [shortest_path_to_circle(starts[i], centers[i], r[i], rho[i], direction) for i in range(40)]
+    odd = set(starts[::3, 0].tolist())  # every third row declines
+    monkeypatch.setattr(_scalar, "_entry", _declining(_scalar._entry, lambda x0: x0 in odd))
+    if _scalar.JIT:
+        rows = _scalar.solve_rows.py_func  # the interpreted loop calls the patched entry
+        monkeypatch.setattr(_scalar, "solve_rows", rows)
+        monkeypatch.setattr(_scalar, "_checked", _declining(_scalar._checked, lambda x0: x0 in odd))
+    got = shortest_paths_to_circle(starts, centers, r, rho, direction)
+    for field in ("length", "word", "segment_lengths", "direction"):
+        assert np.array_equal(getattr(got, field), getattr(want, field)), field
+    for i in range(40):
+        assert shortest_path_to_circle(starts[i], centers[i], r[i], rho[i], direction) == singles[i]
+
+
+def test_kernel_slots_match_the_batch_layout():
+    """The kernel's plan slots are the batch solver's candidate slots (same sigma and codes)."""
+    for direction in DIRECTIONS:
+        _, codes, sigmas, _, _ = batch._LAYOUTS[direction]
+        assert _scalar.SLOTS[direction] == tuple((float(s), tuple(int(c) for c in cs))
+                                                 for s, cs in zip(sigmas, codes))
+
+
+@pytest.mark.parametrize("start,center,r,rho", [
+    ((3e-70, 4e-70, 0.1), (0.0, 0.0), 1e-70, 2e-70),       # radii below the compiled range
+    ((3e60, 4e60, 0.1), (1e60, 0.0), 2e60, 1e60),          # magnitudes above it
+    ((3.0, 4.0, 0.1), (0.0, 0.0), 1e-65, 1.0),
+])
+def test_out_of_range_problems_run_interpreted(start, center, r, rho):
+    """Outside the compiled kernel's range the interpreted kernel (scalar) and numpy (batch) run,
+    so the results (or errors) are those of the interpreted code."""
+    args = (*start, *center, r, rho)
+    assert not _scalar._in_range(start[0], start[1], center[0], center[1], r, rho)
+    if _scalar.JIT:
+        assert _scalar._checked(*args, *_scalar.TABLES["either"])[0] == _scalar.OUT_OF_RANGE
+    for direction in DIRECTIONS:
+        try:
+            want = circle._solve_reference(*args, direction)
+        except (ValueError, RuntimeError, ZeroDivisionError, OverflowError) as exc:
+            with pytest.raises(type(exc)):
+                shortest_path_to_circle(start, center, r, rho, direction)
+            continue
+        fast = _scalar.first_pick(*args, direction)
+        assert fast is None or fast == want
+        path = shortest_path_to_circle(start, center, r, rho, direction)
+        assert path.direction == ("ccw" if want[0] > 0 else "cw")
+
+
+# ------------------------------------------------------------------ compiled == interpreted
+
+
+def _kernels_agree(problems) -> int:
+    """Asserts the compiled and interpreted kernels agree bit for bit (sign of zeros included) on
+    ``problems`` ((x0, y0, th0, cx, cy, r, rho) tuples), per direction; returns how many picks."""
+    compiled, interpreted = _scalar.solve, _scalar.solve.py_func
+    picks = 0
+    for direction in DIRECTIONS:
+        arrays, tuples = _scalar.TABLES[direction], _scalar.PY_TABLES[direction]
+        for p in problems:
+            a = compiled(*p, *arrays)
+            b = interpreted(*p, *tuples)
+            assert a == b, (p, direction, a, b)
+            assert [math.copysign(1.0, v) for v in a[1:]] == [math.copysign(1.0, v) for v in b[1:]]
+            picks += a[0] >= 0
+    return picks
+
+
+@pytest.mark.skipif(not _scalar.JIT, reason="numba not installed (or LOITERPATH_NO_JIT set)")
+@pytest.mark.parametrize("where", START_REGIMES)
+def test_compiled_kernel_equals_interpreted(where):
+    problems = []
+    for ratio in RATIO_REGIMES:
+        for p in random_suite(ratio, where, 120, 500 + 7 * RATIO_REGIMES.index(ratio) + START_REGIMES.index(where)):
+            problems.append((*map(float, p["start"]), *map(float, p["center"]), float(p["radius"]),
+                             float(p["turn_radius"])))
+    rng = np.random.default_rng(START_REGIMES.index(where))
+    for _ in range(400):  # near tangencies and coincident circles, in units of rho
+        rho = float(10.0 ** rng.uniform(-3, 4))
+        r = rho * float(rng.choice([0.5, 1.0, 2.0, rng.uniform(0.05, 5.0)]))
+        d = rho * float(rng.choice([0.0, 1.0, 2.0, 3.0, 4.0, rng.uniform(0.0, 12.0)]))
+        b = float(rng.uniform(-4, 4))
+        th = float(rng.choice([0.0, math.pi / 2, math.pi, rng.uniform(-7, 7)]))
+        cx, cy = (0.0, 0.0) if rng.random() < 0.5 else (float(rng.uniform(-1e5, 1e5)), 3.0)
+        problems.append((cx + d * math.cos(b), cy + d * math.sin(b), th, cx, cy, r, rho))
+    assert _kernels_agree(problems) > 0.9 * 3 * len(problems)
+
+
+@pytest.mark.skipif(not _scalar.JIT, reason="numba not installed (or LOITERPATH_NO_JIT set)")
+def test_compiled_kernel_equals_interpreted_on_the_degenerate_cases():
+    base = [((-5.0, 0.0, 1.5 * math.pi), 1.0, 1.0), ((3.0, 0.0, math.pi / 2), 3.0, 1.0),
+            ((0.0, 0.0, 0.3), 2.0, 1.0), ((0.0, 0.0, 0.3), 1.0, 1.0), ((2.0, 0.0, math.pi / 2), 1.0, 1.0),
+            ((-0.2, -0.5, math.pi / 2), 1.0, 1.0), ((4.0, 0.0, math.pi), 1.0, 1.0)]
+    problems = []
+    for (x, y, th), r, rho in base:
+        for k in range(0, 6):
+            for e in (0.0, 1e-15, 1e-13, 1e-11, 1e-9):
+                problems.append((x + k * e, y - e, th + e, 0.0, 0.0, r, rho))
+    _kernels_agree(problems)
 
 
 # ------------------------------------------------------------------ lazy junction poses
