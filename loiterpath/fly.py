@@ -8,9 +8,11 @@
 2. reads the flight parameters (roll limit, cruise airspeed, L1 period/damping); the home altitude
    comes from GLOBAL_POSITION_INT (AMSL minus relative);
 3. watches the aircraft for ``state_window_s``: position, ground velocity, course rate (turn rate,
-   least-squares fit) and the vehicle clock's rate against the wall clock (a simulator may run
-   faster than real time);
-4. plans a draft and times the link with it (``calibration``, below), then **predicts the pose at
+   least-squares fit), the true airspeed (|ground velocity - the given wind|: the plan's times use
+   it, :func:`measured_true_airspeed`) and the vehicle clock's rate against the wall clock (a
+   simulator may run faster than real time);
+4. plans a draft (with a waypoint at the path's start when the vehicle is already in AUTO, where
+   ArduPlane would track the first leg from the running mission's target) and times the link with it (``calibration``, below), then **predicts the pose at
    the moment the new mission becomes active** and plans from it (below);
 5. uploads, verifies by download, makes item 1 (ArduPilot; 0 on PX4) current and switches to AUTO;
 6. follows MISSION_CURRENT and the position until the loiter is captured (on the flown circle

@@ -162,8 +162,9 @@ class LoiterMetrics:
     course for the hold time. ``capture_time_s`` counts from the mission start;
     ``expected_time_s`` is the plan's time to the path's end and ``planned_capture_time_s`` the
     time its own flight meets the same capture rule (:func:`planned_capture_time_s`, a little
-    earlier); ``time_ratio`` is the flown capture time over the planned one. ``direction`` is from the sign of the angular rate about the
-    centre over the loiter phase (the phase after first entering the band when never captured);
+    earlier); ``time_ratio`` is the flown capture time over the planned one. ``direction`` is from
+    the sign of the angular rate about the centre over the loiter phase (the phase after first
+    entering the band when never captured);
     ``angular_rate_deg_s`` is signed (+ counter-clockwise). Radius statistics and ``turns_completed``
     (in the planned direction, negative when circling the other way) cover the loiter phase;
     ``n_points`` and ``duration_s`` count its samples near the circle.
