@@ -12,8 +12,9 @@
    it, :func:`measured_true_airspeed`) and the vehicle clock's rate against the wall clock (a
    simulator may run faster than real time);
 4. plans a draft (with a waypoint at the path's start when the vehicle is already in AUTO, where
-   ArduPlane would track the first leg from the running mission's target) and times the link with it (``calibration``, below), then **predicts the pose at
-   the moment the new mission becomes active** and plans from it (below);
+   ArduPlane would track the first leg from the running mission's target) and times the link
+   with it (``calibration``, below), then **predicts the pose at the moment the new mission
+   becomes active** and plans from it (below);
 5. uploads, verifies by download, makes item 1 (ArduPilot; 0 on PX4) current and switches to AUTO;
 6. follows MISSION_CURRENT and the position until the loiter is captured (on the flown circle
    within max(8 %, 5 m), course within 20 deg of the tangent in the planned direction, held for 5 s
