@@ -244,6 +244,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     pmin = -2.0 * rho * tol
     rho_sq = rho * rho
     csnap = arc_snap * rho + 2.0 * tol
+    end_b = (nme, me, nmi, mi)
+    end_arc = (A0, A1, A2, A3)
     for row in fams[2]:
         if row[0] == 0:
             break
@@ -273,49 +275,20 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         arc1 = rho * (0.0 if t < cs or t > two_pi - cs else t)
         if arc1 > thr:
             continue  # every candidate on this line is at least arc1 long
-        # fam.csc_finish of the four ends
-        if xe:
-            st = nme - a
+        # fam.csc_finish of the four ends (external b = -m, +m, then internal b = -m, +m)
+        for k in range(4):
+            if not (xe if k < 2 else xi):
+                continue
+            st = end_b[k] - a
             if st >= ntol:
                 if st <= tol:
                     st = 0.0
-                L = arc1 + st + A0
+                L = arc1 + st + end_arc[k]
                 if L <= thr:
                     if L < best:
                         best = L
                         thr = best + tie * (best + scale)
-                    keep.append((L, row[2], arc1, st, A0))
-            st = me - a
-            if st >= ntol:
-                if st <= tol:
-                    st = 0.0
-                L = arc1 + st + A1
-                if L <= thr:
-                    if L < best:
-                        best = L
-                        thr = best + tie * (best + scale)
-                    keep.append((L, row[3], arc1, st, A1))
-        if xi:
-            st = nmi - a
-            if st >= ntol:
-                if st <= tol:
-                    st = 0.0
-                L = arc1 + st + A2
-                if L <= thr:
-                    if L < best:
-                        best = L
-                        thr = best + tie * (best + scale)
-                    keep.append((L, row[4], arc1, st, A2))
-            st = mi - a
-            if st >= ntol:
-                if st <= tol:
-                    st = 0.0
-                L = arc1 + st + A3
-                if L <= thr:
-                    if L < best:
-                        best = L
-                        thr = best + tie * (best + scale)
-                    keep.append((L, row[5], arc1, st, A3))
+                    keep.append((L, row[2 + k], arc1, st, end_arc[k]))
 
     # CC: family_needed's test, then fam.cc (k = r - s2*sigma*rho: ke where s1*sigma = +1)
     rho2 = 2.0 * rho
