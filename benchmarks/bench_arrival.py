@@ -100,15 +100,7 @@ def _fly(v: SimVehicle, mission_items, seconds, dt=0.1):
     v.load_mission(list(mission_items))
     v.set_current(1)
     v.set_mode(AUTO)
-    t_end = v.time_s + seconds
-    rows = []
-    while v.time_s < t_end:
-        v.step(dt)
-        s = v.state()
-        rows.append((s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
-                     s.groundspeed_ms, s.alt_amsl_m))
-    a = np.asarray(rows)
-    return Track(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6], source="sim")
+    return Track.from_states(v.run(v.time_s + seconds, dt), source="sim")
 
 
 def _capture_on_flown_circle(track: Track, direction: str, hold_s: float = 5.0):

@@ -11,7 +11,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from loiterpath.atomic import write_text_atomic
 from loiterpath.check import Track
@@ -35,15 +34,9 @@ def main(out: Path) -> int:
     v.load_mission(list(plan.mission.items))
     v.set_mode(10)  # AUTO
     until = plan.expected_time_s * 1.5 + 2.5 * 2 * math.pi * plan.circle_radius_m / plan.groundspeed_ms
-    rows = []
-    while v.time_s < until:
-        v.step(0.1)
-        s = v.state()
-        rows.append((s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
-                     s.groundspeed_ms, s.alt_amsl_m))
-    a = np.asarray(rows)
-    Track(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6], source="sim").save_csv(out / "track.csv")
-    print(f"wrote {out / 'plan.json'} and {out / 'track.csv'} ({len(rows)} samples)")
+    track = Track.from_states(v.run(until, 0.1), source="sim")
+    track.save_csv(out / "track.csv")
+    print(f"wrote {out / 'plan.json'} and {out / 'track.csv'} ({len(track)} samples)")
     return 0
 
 

@@ -109,6 +109,18 @@ class Track:
                      opt(self.groundspeed_ms), opt(self.alt_amsl_m), self.source, self.notes)
 
     @classmethod
+    def from_states(cls, states: Iterable[Any], source: str = "sim") -> "Track":
+        """A track from vehicle state snapshots with ``time_s``, ``lat``, ``lon`` (deg),
+        ``rel_alt_m``, ``alt_amsl_m`` (m), ``ve``/``vn`` (m/s; the course is their direction) and
+        ``groundspeed_ms``, e.g. :meth:`loiterpath.sim.vehicle.SimVehicle.run`'s."""
+        rows = [(s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
+                 s.groundspeed_ms, s.alt_amsl_m) for s in states]
+        if not rows:
+            raise InputError("no vehicle states to make a track from")
+        a = np.asarray(rows, dtype=float)
+        return cls(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6], source=source)
+
+    @classmethod
     def from_messages(cls, messages: Iterable[Any], source: str = "live") -> "Track":
         """A track from pymavlink messages (live or from a log); only GLOBAL_POSITION_INT is used.
 

@@ -307,6 +307,15 @@ class SimVehicle:
             return True
         return nav.mode == MODE_AUTO and nav.in_takeoff
 
+    def run(self, until_s: float, dt_s: float = 0.1) -> list[VehicleState]:
+        """Step ``dt_s`` at a time until sim time ``until_s`` (s since boot); the state after each
+        step (e.g. for :meth:`loiterpath.check.Track.from_states`)."""
+        states = []
+        while self.time_s < until_s:
+            self.step(dt_s)
+            states.append(self.state())
+        return states
+
     # --- telemetry ---------------------------------------------------------------------------
     def state(self) -> VehicleState:
         """A snapshot of the vehicle and its navigation (see :class:`VehicleState`)."""

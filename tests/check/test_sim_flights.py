@@ -6,10 +6,10 @@ import math
 import time
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
 from loiterpath.check import Track, check_track, read_track
+from loiterpath.errors import InputError
 from loiterpath.geo import LocalFrame
 
 sim_vehicle = pytest.importorskip("loiterpath.sim.vehicle")
@@ -52,14 +52,7 @@ def _duration(plan):
 
 
 def _fly(v, until_s, dt=0.1) -> Track:
-    rows = []
-    while v.time_s < until_s:
-        v.step(dt)
-        s = v.state()
-        rows.append((s.time_s, s.lat, s.lon, s.rel_alt_m, math.degrees(math.atan2(s.ve, s.vn)) % 360.0,
-                     s.groundspeed_ms, s.alt_amsl_m))
-    a = np.asarray(rows)
-    return Track(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6], source="embedded simulator")
+    return Track.from_states(v.run(until_s, dt), source="embedded simulator")
 
 
 @pytest.mark.parametrize("route", ROUTES)
@@ -191,3 +184,15 @@ def test_live_calibration_on_the_simulator(tmp_path, capsys):
     assert model.flown_radius(100.0, HOME[2] + 100.0) == pytest.approx(116.0, abs=2.5)
     assert "commanded 80 m" in text and "commanded 120 m" in text and "(ccw" in text
     assert len(read_track(tlog)) > 100
+
+
+def test_track_from_vehicle_states():
+    v = sim_vehicle.SimVehicle(*HOME, airborne=(HOME[0], HOME[1], 100.0, 90.0))
+    states = v.run(3.0, 0.5)
+    assert [round(s.time_s, 6) for s in states] == [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+    tr = Track.from_states(states, source="unit")
+    assert len(tr) == 6 and tr.source == "unit"
+    assert tr.heading_deg[0] == pytest.approx(90.0, abs=1.0)  # course of the ground velocity
+    assert tr.alt_m[-1] == pytest.approx(states[-1].rel_alt_m)
+    with pytest.raises(InputError, match="no vehicle states"):
+        Track.from_states([])
