@@ -121,6 +121,17 @@ def _verify(x: float, y: float, th: float, r: float, sigma: float, tol: float, h
 
 
 @njit
+def _arc(rho: float, s: float, ax: float, ay: float, bx: float, by: float, lo: float, hi: float,
+         two_pi: float) -> float:
+    """Length (m) of the turn ``s`` from heading vector a to b: :func:`._families.arc_angle` times
+    ``rho``, its angle wrapped to [0, 2*pi) and taken as 0 below ``lo`` or above ``hi`` (rad)."""
+    t = _atan2(s * (ax * by - ay * bx), ax * bx + ay * by)
+    if t < 0.0:
+        t = t + two_pi
+    return rho * (0.0 if t < lo or t > hi else t)
+
+
+@njit
 def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
           fams, outs, consts) -> tuple[int, float, float, float]:
     """(slot, seg1, seg2, seg3 (m)) of the plan's first pick if it verifies, else (DECLINED, 0, 0, 0).
@@ -214,10 +225,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
             ey = c1y / R1
             bx = -f * ey
             by = f * ex
-            t = _atan2(s1 * (hx * by - hy * bx), hx * bx + hy * by)  # fam.arc_angle
-            if t < 0.0:
-                t = t + two_pi
-            L = rho * (0.0 if t < snap or t > two_pi - snap else t)
+            L = _arc(rho, s1, hx, hy, bx, by, snap, two_pi - snap, two_pi)
             if L <= thr and L < _INF:
                 if L < best:
                     best = L
@@ -269,10 +277,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         uy = (a * c1y - sr * c1x) / R1sq
         la = abs(a)
         cs = csnap / (la if la > rho else rho)  # fam.csc_snap
-        t = _atan2(s1 * (hx * uy - hy * ux), hx * ux + hy * uy)  # fam.arc_angle
-        if t < 0.0:
-            t = t + two_pi
-        arc1 = rho * (0.0 if t < cs or t > two_pi - cs else t)
+        arc1 = _arc(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
         if arc1 > thr:
             continue  # every candidate on this line is at least arc1 long
         # fam.csc_finish of the four ends (external b = -m, +m, then internal b = -m, +m)
@@ -343,18 +348,12 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 c2y = xey - yex
             tx = -s1 * (c2y - c1y)
             ty = s1 * (c2x - c1x)
-            t = _atan2(s1 * (hx * ty - hy * tx), hx * tx + hy * ty)  # fam.arc_angle
-            if t < 0.0:
-                t = t + two_pi
-            a1 = rho * (0.0 if t < snap or t > snap_hi else t)
+            a1 = _arc(rho, s1, hx, hy, tx, ty, snap, snap_hi, two_pi)
             if a1 > thr:
                 continue
             bx = -f * c2y
             by = f * c2x
-            t = _atan2(s2 * (tx * by - ty * bx), tx * bx + ty * by)
-            if t < 0.0:
-                t = t + two_pi
-            a2 = rho * (0.0 if t < snap or t > snap_hi else t)
+            a2 = _arc(rho, s2, tx, ty, bx, by, snap, snap_hi, two_pi)
             L = a1 + a2
             if L <= thr:
                 if L < best:
@@ -479,27 +478,18 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                     c2y = 0.5 * (c1y + c3y) + sgn * (c3x - c1x) * hd / dd
                     ax = -s1 * (c2y - c1y)
                     ay = s1 * (c2x - c1x)
-                    t = _atan2(s1 * (hx * ay - hy * ax), hx * ax + hy * ay)  # fam.arc_angle
-                    if t < 0.0:
-                        t = t + two_pi
-                    a1 = rho * (0.0 if t < snap or t > snap_hi else t)
+                    a1 = _arc(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                     if a1 > thr:
                         continue
                     bx = -s2 * (c3y - c2y)
                     by = s2 * (c3x - c2x)
-                    t = _atan2(s2 * (ax * by - ay * bx), ax * bx + ay * by)
-                    if t < 0.0:
-                        t = t + two_pi
-                    a2 = rho * (0.0 if t < snap or t > snap_hi else t)
+                    a2 = _arc(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
                     a12 = a1 + a2
                     if a12 > thr:
                         continue
                     gx = -f * c3y
                     gy = f * c3x
-                    t = _atan2(s1 * (bx * gy - by * gx), bx * gx + by * gy)
-                    if t < 0.0:
-                        t = t + two_pi
-                    a3 = rho * (0.0 if t < snap or t > snap_hi else t)
+                    a3 = _arc(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi)
                     L = a12 + a3
                     if L <= thr:
                         if L < best:
