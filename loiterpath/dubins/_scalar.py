@@ -13,6 +13,12 @@ function it mirrors; the bit-identity tests keep the copies in step), but
   point too, of the length the family would compute: every piece is >= 0 and rounding is
   monotone) exceeds that threshold: such a candidate can be neither the shortest nor within the
   final threshold, which is never larger than the running one, so the first pick is unchanged;
+* when compiled (:data:`BOUNDS`), computes a turn with atan2 only for a candidate that its lower
+  bound cannot rule out: bounds from a polynomial within :data:`ATAN_ERR` of atan2
+  (:func:`_arc_bounds`), valid in floating point for the same reason. The CSC lines are bounded
+  all four first, and the least upper bound caps the threshold before any is computed; the last
+  arcs' atan2 is taken only for an end that needs it. Interpreted, the C library's atan2 is
+  cheaper than the polynomial, and these bounds are skipped;
 * verifies only the first pick (plan order among those within the threshold of the shortest).
 
 :func:`solve` is written for numba's nopython mode and, with numba installed, compiled (see
@@ -20,7 +26,9 @@ function it mirrors; the bit-identity tests keep the copies in step), but
 give the same floats, bit for bit. So it takes the plan and :mod:`._families`' constants as
 arguments (:data:`TABLES`) and returns ``(slot, seg1, seg2, seg3)``: the plan slot of the pick
 (:data:`SLOTS` maps it to its sigma and codes) and its segment lengths (m), or slot
-:data:`DECLINED`. :func:`first_pick` is the Python entry; :func:`solve_rows` the batch's row loop.
+:data:`DECLINED`; its candidates go in a scratch buffer (:data:`KEEP_SIZE` floats, an array when
+compiled, a list when interpreted: :func:`interpreted`). :func:`first_pick` is the Python entry;
+:func:`solve_rows` the batch's row loop, which also drops zero-length pieces.
 
 Frame: the target circle's centre is the origin, x east, y north, metres; headings radians from
 +x, counter-clockwise (as in :mod:`._families`).
@@ -64,12 +72,12 @@ CONSTS = (fam.TWO_PI, fam.ARC_SNAP, fam.TOL_REL, fam.TIE_REL, fam.SQRT3, fam.VER
 def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
     """The plan (:func:`._families.plan`) as :func:`solve` walks it: (fams, outs, slots).
 
-    ``fams`` (5, 4, 6) ints: per group of :data:`_GROUPS` up to 4 families, each (s1, p, the
-    first slot of each of its candidates (-1 pads)); s1 = 0 ends a group; p is the second
-    parameter (sigma, or asg for CSC); for "empty", s1 = 1 and p = sigma. A candidate's first
-    output is the only one that can be the first pick (its later outputs have the same length and
-    later slots). CCC candidates come in pairs per root. ``outs`` (M, 4) floats: per slot its
-    sigma and the turn signs of its three codes; ``slots`` (M,): per slot (sigma, codes)."""
+    ``fams`` (5 x 4 x 6,) ints, flat (row-major: the kernel indexes plain numbers, no views): per
+    group of :data:`_GROUPS` up to 4 families, each (s1, p, the first slot of each of its
+    candidates (-1 pads)); s1 = 0 ends a group; p is the second parameter (sigma, or asg for
+    CSC); for "empty", s1 = 1 and p = sigma. A candidate's first output is the only one that can
+    be the first pick (its later outputs have the same length and later slots). CCC candidates come in pairs per root. ``outs`` (M x 4,) floats, flat: per slot
+    its sigma and the turn signs of its three codes; ``slots`` (M,): per slot (sigma, codes)."""
     groups: dict = {name: [] for name in _GROUPS}
     outs: list = []
     slots: list = []
@@ -82,12 +90,12 @@ def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
         s1, p = (1.0, params[0]) if name == "empty" else params
         firsts = [first[i] for i in range(len(first))]
         groups[name].append((int(s1), int(p), *firsts, *[-1] * (4 - len(firsts))))
-    fams = tuple(tuple(rows + [(0, 0, -1, -1, -1, -1)] * (4 - len(rows))) for rows in groups.values())
-    return fams, tuple(outs), tuple(slots)
+    rows = [row for group in groups.values() for row in group + [(0, 0, -1, -1, -1, -1)] * (4 - len(group))]
+    return tuple(v for row in rows for v in row), tuple(v for out in outs for v in out), tuple(slots)
 
 
 def _arrays(fams: tuple, outs: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The tables as the compiled kernel takes them (contiguous int64 / float64 arrays)."""
+    """The tables as the compiled kernel takes them (1-D int64 / float64 arrays)."""
     return (np.array(fams, dtype=np.int64), np.array(outs, dtype=np.float64),
             np.array(CONSTS, dtype=np.float64))
 
@@ -107,6 +115,9 @@ SLOTS = {key: plan[2] for key, plan in _PLAN.items()}
 PY_TABLES = {key: (plan[0], plan[1], CONSTS) for key, plan in _PLAN.items()}
 #: ... and as the arguments of the entries used: arrays when compiled.
 TABLES = {key: _arrays(plan[0], plan[1]) for key, plan in _PLAN.items()} if JIT else PY_TABLES
+#: Per direction: the codes of each plan slot, flat (M x 3,) int64 (for :func:`solve_rows`).
+SLOT_CODES = {key: np.array([c for _, codes in plan[2] for c in codes], dtype=np.int64)
+              for key, plan in _PLAN.items()}
 
 
 @njit
@@ -131,6 +142,66 @@ def _arc(rho: float, s: float, ax: float, ay: float, bx: float, by: float, lo: f
     return rho * (0.0 if t < lo or t > hi else t)
 
 
+#: The kernel's scratch buffer: 5 numbers per candidate (at most one candidate per plan slot, 62
+#: slots for "either"), then from WORK 5 numbers per CSC line.
+WORK = 5 * 64
+KEEP_SIZE = WORK + 5 * 4
+
+
+#: atan(z) ~ z * P(z*z) on [0, 1], P's coefficients (lowest first): a weighted least-squares fit
+#: whose error is at most 2.5e-7 rad (tests measure it on a dense grid) ...
+_ATAN_POLY = (0.9999961115136375, -0.33317367943842513, 0.19807814601280763, -0.1323333854149209,
+              0.0796236091043945, -0.033604166816711106, 0.006811775806493933)
+#: ... and the bound :func:`_arc_bounds` assumes (rad): four times that, which also covers rounding.
+ATAN_ERR = 1e-6
+#: Whether the kernel bounds its candidates before computing their turns with atan2: when compiled.
+#: Interpreted, atan2 is cheaper than the polynomial, and the kernel computes every turn it needs.
+BOUNDS: bool = JIT
+
+
+@njit
+def _angle(yv: float, xv: float, two_pi: float) -> float:
+    """atan2(yv, xv) wrapped to [0, 2 pi) as :func:`_arc` wraps it, within :data:`ATAN_ERR` (rad), by
+    a polynomial; NaN where both are 0 or either is NaN."""
+    u = abs(yv)
+    v = abs(xv)
+    m = u if u > v else v
+    if not m > 0.0:
+        return math.nan
+    z = (v if u > v else u) / m
+    w = z * z
+    c = _ATAN_POLY
+    t = z * (c[0] + w * (c[1] + w * (c[2] + w * (c[3] + w * (c[4] + w * (c[5] + w * c[6]))))))
+    if u > v:
+        t = 0.5 * _PI - t
+    if xv < 0.0:
+        t = _PI - t
+    if yv < 0.0:
+        t = two_pi - t
+    return t
+
+
+@njit
+def _arc_bounds(rho: float, s: float, ax: float, ay: float, bx: float, by: float, lo: float, hi: float,
+                two_pi: float) -> tuple[float, float]:
+    """Bounds (lb, ub) (m) of :func:`_arc` with the same arguments, in floating point too, without
+    atan2: lb is 0 where the turn may be snapped to 0; (-inf, inf) where the angle is unknown."""
+    t = _angle(s * (ax * by - ay * bx), ax * bx + ay * by, two_pi)  # atan2's arguments as in _arc
+    if not t == t:
+        return -_INF, _INF
+    ub = rho * (t + ATAN_ERR)
+    if t - ATAN_ERR < lo or t + ATAN_ERR > hi:
+        return 0.0, ub
+    return rho * (t - ATAN_ERR), ub
+
+
+@njit
+def _arc_lb(rho: float, s: float, ax: float, ay: float, bx: float, by: float, lo: float, hi: float,
+            two_pi: float) -> float:
+    """The lower bound of :func:`_arc_bounds`."""
+    return _arc_bounds(rho, s, ax, ay, bx, by, lo, hi, two_pi)[0]
+
+
 @njit
 def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
           fams, outs, consts) -> tuple[int, float, float, float]:
@@ -139,6 +210,14 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     Inputs: start pose (x0, y0 m; th0 rad), circle centre (cx, cy m), radius r (m) and turn radius
     rho (m), finite, r and rho > 0; the direction's tables ``fams, outs, consts`` (:data:`TABLES`
     or :data:`PY_TABLES`)."""
+    return _solve_into(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, np.empty(KEEP_SIZE))
+
+
+@njit
+def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+                fams, outs, consts, keep) -> tuple[int, float, float, float]:
+    """:func:`solve`, with ``keep`` (:data:`KEEP_SIZE` floats, list or array) as the scratch
+    buffer of the candidates within the running tie threshold."""
     two_pi = consts[0]
     arc_snap = consts[1]
     tie = consts[3]
@@ -179,13 +258,14 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
 
     best = _INF  # the shortest candidate so far, and the tie threshold above it
     thr = _INF
-    keep = []  # candidates within the running threshold: (L, slot, seg1, seg2, seg3)
+    nk = 0  # candidates within the running threshold: keep[nk - 5:nk] = L, slot, seg1, seg2, seg3
 
     if abs(d - r) <= tol:  # the empty path (circle._solve_reference's on_circle test); rare
-        for row in fams[0]:
-            if row[0] == 0:
+        for i in range(4):
+            b = i * 6  # group 0
+            if fams[b] == 0:
                 break
-            sg = row[1]
+            sg = fams[b + 1]
             # fam.empty
             de = _sqrt(px * px + py * py)
             ds = de if de > 0.0 else 1.0
@@ -197,14 +277,20 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L < best:
                     best = L
                     thr = best + tie * (best + scale)
-                keep.append((L, row[2], 0.0, 0.0, 0.0))
+                keep[nk] = L  # the candidate: L, slot, segment lengths
+                keep[nk + 1] = fams[b + 2]
+                keep[nk + 2] = 0.0
+                keep[nk + 3] = 0.0
+                keep[nk + 4] = 0.0
+                nk += 5
     # single arcs, where a start circle touches the target (family_needed's test); rare
     if abs(RL - Ki) <= tol or abs(RL - Ke) <= tol or abs(RR - Ki) <= tol or abs(RR - Ke) <= tol:
-        for row in fams[1]:
-            if row[0] == 0:
+        for i in range(4):
+            b = (4 + i) * 6  # group 1
+            s1 = fams[b]
+            if s1 == 0:
                 break
-            s1 = row[0]
-            sg = row[1]
+            sg = fams[b + 1]
             if s1 > 0:
                 c1x = lx
                 c1y = ly
@@ -230,35 +316,51 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 if L < best:
                     best = L
                     thr = best + tie * (best + scale)
-                keep.append((L, row[2], L, 0.0, 0.0))
+                keep[nk] = L  # the candidate: L, slot, segment lengths
+                keep[nk + 1] = fams[b + 2]
+                keep[nk + 2] = L
+                keep[nk + 3] = 0.0
+                keep[nk + 4] = 0.0
+                nk += 5
 
     # CSC. fam.csc_ends: per end (tau, bsg) = (-1, -1), (-1, +1), (+1, -1), (+1, +1) the tangent
-    # point b = bsg*m, whether it exists and the last arc arc3 (fam.csc_last, fam.csc_end)
+    # point b = bsg*m, whether it exists and the last arc arc3 (fam.csc_last, fam.csc_end). The
+    # last arcs A0..A3 (rho * ge, rho * (2 pi - ge), rho * (pi + gi), rho * (pi - gi)) are
+    # computed when a candidate needs them; until then bounds of them (B*lo <= A* <= B*hi).
     me = (Ke - rho) * (Ke + rho)
     me = _sqrt(me if me > 0.0 else 0.0)
-    ge = _atan2(me, rho)
     mi = (Ki - rho) * (Ki + rho)
     mi = _sqrt(mi if mi > 0.0 else 0.0)
-    gi = _atan2(mi, rho)
     xe = Ke >= rho - tol
     xi = Ki >= rho - tol
-    nme = -me
-    nmi = -mi
-    A0 = rho * ge
-    A1 = rho * (two_pi - ge)
-    A2 = rho * (_PI + gi)
-    A3 = rho * (_PI - gi)
+    end_b = (-me, me, -mi, mi)
+    if BOUNDS:
+        ge_a = _angle(me, rho, two_pi)
+        gi_a = _angle(mi, rho, two_pi)
+        B_lo = (rho * (ge_a - ATAN_ERR), rho * (two_pi - (ge_a + ATAN_ERR)), rho * (_PI + (gi_a - ATAN_ERR)),
+                rho * (_PI - (gi_a + ATAN_ERR)))
+        B_hi = (rho * (ge_a + ATAN_ERR), rho * (two_pi - (ge_a - ATAN_ERR)), rho * (_PI + (gi_a + ATAN_ERR)),
+                rho * (_PI - (gi_a - ATAN_ERR)))
+    else:
+        B_lo = (-_INF, -_INF, -_INF, -_INF)
+        B_hi = (_INF, _INF, _INF, _INF)
+    A0 = A1 = A2 = A3 = 0.0
+    have_e = have_i = False
     ntol = -tol
     pmin = -2.0 * rho * tol
     rho_sq = rho * rho
     csnap = arc_snap * rho + 2.0 * tol
-    end_b = (nme, me, nmi, mi)
-    end_arc = (A0, A1, A2, A3)
-    for row in fams[2]:
-        if row[0] == 0:
+    # First pass (no atan2): per line fam.csc_line's (a, u, snap) and a lower bound of its four
+    # candidates, kept in the work part of the buffer; the least upper bound of all of them.
+    ub_min = _INF
+    for i in range(4):
+        w = WORK + 5 * i
+        keep[w + 4] = _INF
+        b = (8 + i) * 6  # group 2
+        s1 = fams[b]
+        if s1 == 0:
             break
-        s1 = row[0]
-        asg = row[1]
+        asg = fams[b + 1]
         if s1 > 0:
             c1x = lx
             c1y = ly
@@ -277,10 +379,42 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         uy = (a * c1y - sr * c1x) / R1sq
         la = abs(a)
         cs = csnap / (la if la > rho else rho)  # fam.csc_snap
-        arc1 = _arc(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
+        lb = -_INF  # (no bound)
+        if BOUNDS:
+            lb1, ub1 = _arc_bounds(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
+            lb = _INF
+            for k in range(4):
+                st = end_b[k] - a
+                if (xe if k < 2 else xi) and st >= ntol:
+                    st = 0.0 if st <= tol else st
+                    lbk = lb1 + st + B_lo[k]
+                    ubk = ub1 + st + B_hi[k]
+                    lb = lbk if lbk < lb else lb
+                    ub_min = ubk if ubk < ub_min else ub_min
+        keep[w] = a
+        keep[w + 1] = ux
+        keep[w + 2] = uy
+        keep[w + 3] = cs
+        keep[w + 4] = lb
+    # no candidate longer than the threshold of the least upper bound can be picked
+    if ub_min < _INF:
+        t = ub_min + tie * (ub_min + scale)
+        thr = t if t < thr else thr
+    # Second pass: fam.csc_finish of the four ends (external b = -m, +m, then internal b = -m, +m)
+    # of the lines whose bound is within the threshold
+    for i in range(4):
+        w = WORK + 5 * i
+        b = (8 + i) * 6
+        s1 = fams[b]
+        if s1 == 0:
+            break
+        if not keep[w + 4] <= thr:
+            continue
+        a = keep[w]
+        cs = keep[w + 3]
+        arc1 = _arc(rho, s1, hx, hy, keep[w + 1], keep[w + 2], cs, two_pi - cs, two_pi)
         if arc1 > thr:
             continue  # every candidate on this line is at least arc1 long
-        # fam.csc_finish of the four ends (external b = -m, +m, then internal b = -m, +m)
         for k in range(4):
             if not (xe if k < 2 else xi):
                 continue
@@ -288,12 +422,30 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
             if st >= ntol:
                 if st <= tol:
                     st = 0.0
-                L = arc1 + st + end_arc[k]
+                if arc1 + st + B_lo[k] > thr:
+                    continue
+                if k < 2 and not have_e:
+                    ge = _atan2(me, rho)
+                    A0 = rho * ge
+                    A1 = rho * (two_pi - ge)
+                    have_e = True
+                elif k >= 2 and not have_i:
+                    gi = _atan2(mi, rho)
+                    A2 = rho * (_PI + gi)
+                    A3 = rho * (_PI - gi)
+                    have_i = True
+                ak = A0 if k == 0 else (A1 if k == 1 else (A2 if k == 2 else A3))
+                L = arc1 + st + ak
                 if L <= thr:
                     if L < best:
                         best = L
                         thr = best + tie * (best + scale)
-                    keep.append((L, row[2 + k], arc1, st, end_arc[k]))
+                    keep[nk] = L  # the candidate: L, slot, segment lengths
+                    keep[nk + 1] = fams[b + 2 + k]
+                    keep[nk + 2] = arc1
+                    keep[nk + 3] = st
+                    keep[nk + 4] = ak
+                    nk += 5
 
     # CC: family_needed's test, then fam.cc (k = r - s2*sigma*rho: ke where s1*sigma = +1)
     rho2 = 2.0 * rho
@@ -301,11 +453,12 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     tol8 = 8.0 * tol
     rr4 = rho2 * rho2
     snap_hi = two_pi - snap
-    for row in fams[3]:
-        if row[0] == 0:
+    for i in range(4):
+        b = (12 + i) * 6  # group 3
+        s1 = fams[b]
+        if s1 == 0:
             break
-        s1 = row[0]
-        sg = row[1]
+        sg = fams[b + 1]
         if s1 * sg > 0:
             k = ke
             K = Ke
@@ -325,7 +478,8 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         KR = K + R1
         ysq4 = (rho2 - K + R1) * (rho2 + K - R1) * (KR - rho2) * (KR + rho2)
         R1s = R1 if R1 > 0.0 else 1.0
-        if not (K > tol2 and R1 > tol and ysq4 >= -(tol8 * _pow(KR + rho2, three))):
+        # (ysq4 >= 0 passes the last test whatever pow gives: its right side is <= 0)
+        if not (K > tol2 and R1 > tol and (ysq4 >= 0.0 or ysq4 >= -(tol8 * _pow(KR + rho2, three)))):
             continue
         ex = c1x / R1s
         ey = c1y / R1s
@@ -348,18 +502,27 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                 c2y = xey - yex
             tx = -s1 * (c2y - c1y)
             ty = s1 * (c2x - c1x)
+            bx = -f * c2y
+            by = f * c2x
+            if BOUNDS and thr < _INF:  # lower bounds first (no atan2)
+                lb1 = _arc_lb(rho, s1, hx, hy, tx, ty, snap, snap_hi, two_pi)
+                if lb1 > thr or lb1 + _arc_lb(rho, s2, tx, ty, bx, by, snap, snap_hi, two_pi) > thr:
+                    continue
             a1 = _arc(rho, s1, hx, hy, tx, ty, snap, snap_hi, two_pi)
             if a1 > thr:
                 continue
-            bx = -f * c2y
-            by = f * c2x
             a2 = _arc(rho, s2, tx, ty, bx, by, snap, snap_hi, two_pi)
             L = a1 + a2
             if L <= thr:
                 if L < best:
                     best = L
                     thr = best + tie * (best + scale)
-                keep.append((L, row[2 + j], a1, a2, 0.0))
+                keep[nk] = L  # the candidate: L, slot, segment lengths
+                keep[nk + 1] = fams[b + 2 + j]
+                keep[nk + 2] = a1
+                keep[nk + 3] = a2
+                keep[nk + 4] = 0.0
+                nk += 5
 
     # CCC, only if no candidate so far is <= pi*rho (fam.ccc_floor; decided once, as the plan
     # does); fam.ccc's scalar branch (k = r - s1*sigma*rho: ki where s1*sigma = +1)
@@ -369,11 +532,12 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
         p2 = 16.0 * rho * rho
         q4 = 0.25 * p2
         r4 = 4.0 * rho + tol
-        for row in fams[4]:
-            if row[0] == 0:
+        for i in range(4):
+            b = (16 + i) * 6  # group 4
+            s1 = fams[b]
+            if s1 == 0:
                 break
-            s1 = row[0]
-            sg = row[1]
+            sg = fams[b + 1]
             if s1 * sg > 0:
                 k = ki
                 K = Ki
@@ -394,7 +558,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
             dp = R1 + K
             dpr = dp + rho
             delta = (sq3m * R1 * R1 + sq3p * K * K - q4) * (sq3p * R1 * R1 + sq3m * K * K - q4)
-            if not delta >= -tol * _pow(dp + rho2, two) * dpr:
+            if not (delta >= 0.0 or delta >= -tol * _pow(dp + rho2, two) * dpr):  # (as for CC)
                 continue
             s4 = 4.0 * K * R1
             sq = 4.0 * _sqrt(delta if delta > 0.0 else 0.0)
@@ -478,38 +642,55 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
                     c2y = 0.5 * (c1y + c3y) + sgn * (c3x - c1x) * hd / dd
                     ax = -s1 * (c2y - c1y)
                     ay = s1 * (c2x - c1x)
+                    bx = -s2 * (c3y - c2y)
+                    by = s2 * (c3x - c2x)
+                    gx = -f * c3y
+                    gy = f * c3x
+                    if BOUNDS and thr < _INF:  # lower bounds first (no atan2)
+                        lb1 = _arc_lb(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
+                        if lb1 > thr:
+                            continue
+                        lb12 = lb1 + _arc_lb(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
+                        if lb12 > thr or lb12 + _arc_lb(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi) > thr:
+                            continue
                     a1 = _arc(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                     if a1 > thr:
                         continue
-                    bx = -s2 * (c3y - c2y)
-                    by = s2 * (c3x - c2x)
                     a2 = _arc(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
                     a12 = a1 + a2
                     if a12 > thr:
                         continue
-                    gx = -f * c3y
-                    gy = f * c3x
                     a3 = _arc(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi)
                     L = a12 + a3
                     if L <= thr:
                         if L < best:
                             best = L
                             thr = best + tie * (best + scale)
-                        keep.append((L, row[2 + 2 * root + j], a1, a2, a3))
+                        keep[nk] = L  # the candidate: L, slot, segment lengths
+                        keep[nk + 1] = fams[b + 2 + 2 * root + j]
+                        keep[nk + 2] = a1
+                        keep[nk + 3] = a2
+                        keep[nk + 4] = a3
+                        nk += 5
 
     # The first pick: the earliest slot within the tie threshold of the shortest.
     thr = best + tie * (best + scale)
     pick = -1
     first = 1 << 30
-    for n in range(len(keep)):
-        cand = keep[n]
-        if cand[0] <= thr and cand[0] < _INF and cand[1] < first:
+    for n in range(0, nk, 5):
+        L = keep[n]
+        slot = int(keep[n + 1])
+        if L <= thr and L < _INF and slot < first:
             pick = n
-            first = cand[1]
+            first = slot
     if pick < 0:
         return DECLINED, 0.0, 0.0, 0.0
-    L, slot, g1, g2, g3 = keep[pick]
-    out = outs[slot]
+    L = keep[pick]
+    slot = first
+    g1 = keep[pick + 2]
+    g2 = keep[pick + 3]
+    g3 = keep[pick + 4]
+    o = 4 * slot  # outs[o]: sigma, outs[o + 1 + n]: turn sign of segment n
     # fam.integrate
     x = px
     y = py
@@ -517,7 +698,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     c0 = hx
     s0 = hy
     for n in range(3):
-        s = out[1 + n]
+        s = outs[o + 1 + n]
         ln = g1 if n == 0 else (g2 if n == 1 else g3)
         if s == 0:
             x = x + ln * c0
@@ -534,7 +715,7 @@ def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho:
     # fam.tolerances' verification tolerances, at relax = 1 (VERIFY_RELAX[0])
     vtol = consts[5] * (r if r > rho else rho) + consts[6] * d + 10.0 * rnd
     htol = 2.0 * snap + 2.0 * tol / r
-    if _verify(x, y, th, r, out[0], vtol, htol + 2.0 * snap / r * L):
+    if _verify(x, y, th, r, outs[o], vtol, htol + 2.0 * snap / r * L):
         return slot, g1, g2, g3
     return DECLINED, 0.0, 0.0, 0.0
 
@@ -563,21 +744,50 @@ def _checked(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, r
 
 
 @njit
-def solve_rows(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, slot, seg) -> None:
+def solve_rows(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, slot_codes, slot, seg, codes, sigma) -> None:
     """The batch's row loop (compiled): per row i of the (n,) float arrays (as for :func:`solve`),
-    ``slot[i]`` ((n,) int64: plan slot, DECLINED or OUT_OF_RANGE) and ``seg[i]`` ((n, 3) m)."""
+    ``slot[i]`` ((n,) int64: plan slot, DECLINED or OUT_OF_RANGE); for a picked slot also its
+    segment lengths ``seg[i]`` ((n, 3) m) and codes ``codes[i]`` ((n, 3) int64, 1 L, 2 R, 3 S),
+    zero-length pieces dropped (flight order kept, zero-padded), and ``sigma[i]`` (+1 ccw, -1 cw).
+    Tables as for :func:`solve`, and ``slot_codes``, the codes of each slot (:data:`SLOT_CODES`)."""
+    keep = np.empty(KEEP_SIZE)
     for i in range(x0.shape[0]):
-        s, g1, g2, g3 = _checked(x0[i], y0[i], th0[i], cx[i], cy[i], r[i], rho[i], fams, outs, consts)
+        if _in_range(x0[i], y0[i], cx[i], cy[i], r[i], rho[i]):
+            s, g1, g2, g3 = _solve_into(x0[i], y0[i], th0[i], cx[i], cy[i], r[i], rho[i], fams, outs, consts,
+                                        keep)
+        else:
+            s, g1, g2, g3 = OUT_OF_RANGE, 0.0, 0.0, 0.0
         slot[i] = s
-        seg[i, 0] = g1
-        seg[i, 1] = g2
-        seg[i, 2] = g3
+        for q in range(3):
+            seg[i, q] = 0.0
+            codes[i, q] = 0
+        if s < 0:
+            continue
+        sigma[i] = outs[4 * s]
+        j = 0
+        for q in range(3):
+            c = slot_codes[3 * s + q]
+            g = g1 if q == 0 else (g2 if q == 1 else g3)
+            if c > 0 and g > 0.0:
+                seg[i, j] = g
+                codes[i, j] = c
+                j += 1
 
 
-_entry = _checked if JIT else solve
-_interpreted = getattr(solve, "py_func", solve)
+_solve_into_py = getattr(_solve_into, "py_func", _solve_into)
 
 
+def interpreted(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
+                fams, outs, consts) -> tuple[int, float, float, float]:
+    """:func:`solve`, interpreted (the kernel's own code; its small helpers are compiled when numba
+    is available), with a list as its buffer (:data:`PY_TABLES` are fastest here)."""
+    return _solve_into_py(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, [0.0] * KEEP_SIZE)
+
+
+
+
+#: The kernel entry :func:`first_pick` calls (with the direction's :data:`TABLES`).
+_entry = _checked if JIT else interpreted
 def first_pick(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
                direction: str) -> Optional[Result]:
     """(sigma, codes, segment lengths (m)) of the plan's first pick if it verifies, else None (the
@@ -585,7 +795,7 @@ def first_pick(x0: float, y0: float, th0: float, cx: float, cy: float, r: float,
     "ccw" or "either"; the compiled kernel where it applies, else the interpreted one."""
     slot, g1, g2, g3 = _entry(x0, y0, th0, cx, cy, r, rho, *TABLES[direction])
     if slot == OUT_OF_RANGE:
-        slot, g1, g2, g3 = _interpreted(x0, y0, th0, cx, cy, r, rho, *PY_TABLES[direction])
+        slot, g1, g2, g3 = interpreted(x0, y0, th0, cx, cy, r, rho, *PY_TABLES[direction])
     if slot < 0:
         return None
     sigma, codes = SLOTS[direction][slot]

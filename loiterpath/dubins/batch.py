@@ -224,6 +224,16 @@ def _solve_numpy(cols: tuple, direction: str, sigma: np.ndarray, codes: np.ndarr
         sigma[sel], codes[sel], seg[sel] = _solve_chunk(*(c[sel] for c in cols), direction)
 
 
+def _compact(codes: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``codes`` (n, 3) and ``seg`` (n, 3) without their zero-length pieces, flight order kept,
+    zero-padded (what :func:`._scalar.solve_rows` does row by row)."""
+    keep = (codes > 0) & (seg > 0.0)
+    order = np.argsort(~keep, axis=1, kind="stable")
+    seg = np.take_along_axis(np.where(keep, seg, 0.0), order, axis=1)
+    codes = np.take_along_axis(np.where(keep, codes, 0), order, axis=1)
+    return codes, seg
+
+
 def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str = "either") -> BatchPaths:
     """Shortest paths from ``starts`` (N, 3) of x, y, theta to circles ``centers`` ((N, 2) or (2,)),
     ``radii`` ((N,) or scalar, m), flown at ``turn_radii`` ((N,) or scalar, m), arriving tangent
@@ -242,29 +252,25 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
     if np.any(rho <= 0.0):
         raise ValueError("turn_radii must be > 0")
     cols = tuple(np.ascontiguousarray(a) for a in (st[:, 0], st[:, 1], st[:, 2], ce[:, 0], ce[:, 1], r, rho))
-    if _scalar.JIT:
-        slot = np.empty(n, dtype=np.int64)
-        seg = np.empty((n, 3))
-        _scalar.solve_rows(*cols, *_scalar.TABLES[direction], slot, seg)
-        _, code_arr, sig_arr, _, _ = _LAYOUTS[direction]
-        declined = slot < 0
-        picked = np.where(declined, 0, slot)
-        sigma = sig_arr[picked]
-        codes = code_arr[picked]
-        if declined.any():
-            _solve_numpy(cols, direction, sigma, codes, seg, np.flatnonzero(declined))
+    slot = np.empty(n, dtype=np.int64)
+    seg = np.empty((n, 3))
+    codes = np.empty((n, 3), dtype=np.int64)
+    sigma = np.empty(n)
+    if _scalar.JIT:  # the compiled kernel (which also drops zero-length pieces); declined rows
+        # through numpy, in the batch's own chunks
+        _scalar.solve_rows(*cols, *_scalar.TABLES[direction], _scalar.SLOT_CODES[direction], slot, seg, codes,
+                           sigma)
+        declined = np.flatnonzero(slot < 0)
+        if declined.size:
+            raw_codes = np.zeros((n, 3), dtype=np.int64)
+            raw_seg = np.zeros((n, 3))
+            _solve_numpy(cols, direction, sigma, raw_codes, raw_seg, declined)
+            codes[declined], seg[declined] = _compact(raw_codes[declined], raw_seg[declined])
     else:
-        sigma = np.empty(n)
-        codes = np.zeros((n, 3), dtype=np.int64)
-        seg = np.zeros((n, 3))
+        codes[:] = 0
+        seg[:] = 0.0
         _solve_numpy(cols, direction, sigma, codes, seg)
-    # Drop zero-length pieces, keeping flight order.
-    keep = (codes > 0) & (seg > 0.0)
-    order = np.argsort(~keep, axis=1, kind="stable")
-    seg = np.where(keep, seg, 0.0)
-    codes = np.where(keep, codes, 0)
-    seg = np.take_along_axis(seg, order, axis=1)
-    codes = np.take_along_axis(codes, order, axis=1)
+        codes, seg = _compact(codes, seg)
     word = _WORDS[codes[:, 0] * 16 + codes[:, 1] * 4 + codes[:, 2]]
     length = seg[:, 0] + seg[:, 1] + seg[:, 2]
     direction_arr = np.where(sigma > 0, "ccw", "cw")

@@ -385,7 +385,7 @@ def test_unverifiable_problem_is_a_value_error_when_ill_conditioned(monkeypatch)
     # the fast kernel's verification may be compiled (numba), out of the patch's reach: make it
     # decline, as it does when its pick does not verify (test_scalar_fast shows that it does)
     monkeypatch.setattr(_scalar, "_entry", lambda *a: (_scalar.DECLINED, 0.0, 0.0, 0.0))
-    monkeypatch.setattr(_scalar, "solve_rows", lambda *a: a[-2].fill(_scalar.DECLINED))
+    monkeypatch.setattr(_scalar, "solve_rows", lambda *a: a[-4].fill(_scalar.DECLINED))
     far = ((-4e5, 1.9, 0.0), (0.0, 0.0), 1e-3, 1.5e-3)
     with pytest.raises(ValueError, match=r"ill-conditioned.*4e\+08 times min\(radius, turn_radius\)"):
         shortest_path_to_circle(*far, "cw")

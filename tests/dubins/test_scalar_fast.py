@@ -82,7 +82,7 @@ def test_fast_path_declines_when_its_pick_does_not_verify(monkeypatch):
     caller then runs the full walk, which tries the next candidates). Shown on the interpreted
     kernel, whose verification can be patched (the compiled one has it compiled in)."""
     args = (3.0, 4.0, 0.0, 0.0, 0.0, 1.0, 1.0)
-    kernel = getattr(_scalar.solve, "py_func", _scalar.solve)
+    kernel = _scalar.interpreted
     tables = _scalar.PY_TABLES["cw"]
     assert kernel(*args, *tables)[0] >= 0
     monkeypatch.setattr(_scalar, "_verify", lambda *a: False)
@@ -115,7 +115,7 @@ def test_callers_fall_back_when_the_kernel_declines(monkeypatch, direction):
     if _scalar.JIT:
         rows = _scalar.solve_rows.py_func  # the interpreted loop calls the patched entry
         monkeypatch.setattr(_scalar, "solve_rows", rows)
-        monkeypatch.setattr(_scalar, "_checked", _declining(_scalar._checked, lambda x0: x0 in odd))
+        monkeypatch.setattr(_scalar, "_solve_into", _declining(_scalar._solve_into, lambda x0: x0 in odd))
     got = shortest_paths_to_circle(starts, centers, r, rho, direction)
     for field in ("length", "word", "segment_lengths", "direction"):
         assert np.array_equal(getattr(got, field), getattr(want, field)), field
@@ -162,7 +162,7 @@ def test_out_of_range_problems_run_interpreted(start, center, r, rho):
 def _kernels_agree(problems) -> int:
     """Asserts the compiled and interpreted kernels agree bit for bit (sign of zeros included) on
     ``problems`` ((x0, y0, th0, cx, cy, r, rho) tuples), per direction; returns how many picks."""
-    compiled, interpreted = _scalar.solve, _scalar.solve.py_func
+    compiled, interpreted = _scalar.solve, _scalar.interpreted
     picks = 0
     for direction in DIRECTIONS:
         arrays, tuples = _scalar.TABLES[direction], _scalar.PY_TABLES[direction]
