@@ -334,7 +334,8 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     xe = Ke >= rho - tol
     xi = Ki >= rho - tol
     end_b = (-me, me, -mi, mi)
-    if BOUNDS:
+    bounding = BOUNDS  # (a local: cheaper to read when interpreted)
+    if bounding:
         ge_a = _angle(me, rho, two_pi)
         gi_a = _angle(mi, rho, two_pi)
         B_lo = (rho * (ge_a - ATAN_ERR), rho * (two_pi - (ge_a + ATAN_ERR)), rho * (_PI + (gi_a - ATAN_ERR)),
@@ -350,102 +351,105 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     pmin = -2.0 * rho * tol
     rho_sq = rho * rho
     csnap = arc_snap * rho + 2.0 * tol
-    # First pass (no atan2): per line fam.csc_line's (a, u, snap) and a lower bound of its four
-    # candidates, kept in the work part of the buffer; the least upper bound of all of them.
+    # Per line, fam.csc_line's (a, u, snap), then fam.csc_finish of its four ends (external b = -m,
+    # +m, then internal b = -m, +m). Compiled, in two passes: the first (no atan2) keeps each
+    # line's (a, u, snap) and a lower bound of its candidates in the work part of the buffer, and
+    # caps the threshold with the least upper bound of all; the second finishes the lines whose
+    # bound is within the threshold. Interpreted, in one pass, without bounds.
     ub_min = _INF
-    for i in range(4):
-        w = WORK + 5 * i
-        keep[w + 4] = _INF
-        b = (8 + i) * 6  # group 2
-        s1 = fams[b]
-        if s1 == 0:
-            break
-        asg = fams[b + 1]
-        if s1 > 0:
-            c1x = lx
-            c1y = ly
-            power = pL
-        else:
-            c1x = rx
-            c1y = ry
-            power = pR
-        # fam.csc_line
-        if not power >= pmin:
+    for phase in range(2):
+        if phase == 0 and not bounding:
             continue
-        a = asg * _sqrt(power if power > 0.0 else 0.0)
-        R1sq = a * a + rho_sq
-        sr = s1 * rho
-        ux = (a * c1x + sr * c1y) / R1sq
-        uy = (a * c1y - sr * c1x) / R1sq
-        la = abs(a)
-        cs = csnap / (la if la > rho else rho)  # fam.csc_snap
-        lb = -_INF  # (no bound)
-        if BOUNDS:
-            lb1, ub1 = _arc_bounds(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
-            lb = _INF
-            for k in range(4):
-                st = end_b[k] - a
-                if (xe if k < 2 else xi) and st >= ntol:
-                    st = 0.0 if st <= tol else st
-                    lbk = lb1 + st + B_lo[k]
-                    ubk = ub1 + st + B_hi[k]
-                    lb = lbk if lbk < lb else lb
-                    ub_min = ubk if ubk < ub_min else ub_min
-        keep[w] = a
-        keep[w + 1] = ux
-        keep[w + 2] = uy
-        keep[w + 3] = cs
-        keep[w + 4] = lb
-    # no candidate longer than the threshold of the least upper bound can be picked
-    if ub_min < _INF:
-        t = ub_min + tie * (ub_min + scale)
-        thr = t if t < thr else thr
-    # Second pass: fam.csc_finish of the four ends (external b = -m, +m, then internal b = -m, +m)
-    # of the lines whose bound is within the threshold
-    for i in range(4):
-        w = WORK + 5 * i
-        b = (8 + i) * 6
-        s1 = fams[b]
-        if s1 == 0:
-            break
-        if not keep[w + 4] <= thr:
-            continue
-        a = keep[w]
-        cs = keep[w + 3]
-        arc1 = _arc(rho, s1, hx, hy, keep[w + 1], keep[w + 2], cs, two_pi - cs, two_pi)
-        if arc1 > thr:
-            continue  # every candidate on this line is at least arc1 long
-        for k in range(4):
-            if not (xe if k < 2 else xi):
-                continue
-            st = end_b[k] - a
-            if st >= ntol:
-                if st <= tol:
-                    st = 0.0
-                if arc1 + st + B_lo[k] > thr:
+        for i in range(4):
+            w = WORK + 5 * i
+            b = (8 + i) * 6  # group 2
+            s1 = fams[b]
+            if s1 == 0:
+                break
+            if phase == 1 and bounding:  # the line as the first pass left it
+                if not keep[w + 4] <= thr:
                     continue
-                if k < 2 and not have_e:
-                    ge = _atan2(me, rho)
-                    A0 = rho * ge
-                    A1 = rho * (two_pi - ge)
-                    have_e = True
-                elif k >= 2 and not have_i:
-                    gi = _atan2(mi, rho)
-                    A2 = rho * (_PI + gi)
-                    A3 = rho * (_PI - gi)
-                    have_i = True
-                ak = A0 if k == 0 else (A1 if k == 1 else (A2 if k == 2 else A3))
-                L = arc1 + st + ak
-                if L <= thr:
-                    if L < best:
-                        best = L
-                        thr = best + tie * (best + scale)
-                    keep[nk] = L  # the candidate: L, slot, segment lengths
-                    keep[nk + 1] = fams[b + 2 + k]
-                    keep[nk + 2] = arc1
-                    keep[nk + 3] = st
-                    keep[nk + 4] = ak
-                    nk += 5
+                a = keep[w]
+                ux = keep[w + 1]
+                uy = keep[w + 2]
+                cs = keep[w + 3]
+            else:
+                if phase == 0:
+                    keep[w + 4] = _INF
+                asg = fams[b + 1]
+                if s1 > 0:
+                    c1x = lx
+                    c1y = ly
+                    power = pL
+                else:
+                    c1x = rx
+                    c1y = ry
+                    power = pR
+                # fam.csc_line
+                if not power >= pmin:
+                    continue
+                a = asg * _sqrt(power if power > 0.0 else 0.0)
+                R1sq = a * a + rho_sq
+                sr = s1 * rho
+                ux = (a * c1x + sr * c1y) / R1sq
+                uy = (a * c1y - sr * c1x) / R1sq
+                la = abs(a)
+                cs = csnap / (la if la > rho else rho)  # fam.csc_snap
+            if phase == 0:
+                lb1, ub1 = _arc_bounds(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
+                lb = _INF
+                for k in range(4):
+                    st = end_b[k] - a
+                    if (xe if k < 2 else xi) and st >= ntol:
+                        st = 0.0 if st <= tol else st
+                        lbk = lb1 + st + B_lo[k]
+                        ubk = ub1 + st + B_hi[k]
+                        lb = lbk if lbk < lb else lb
+                        ub_min = ubk if ubk < ub_min else ub_min
+                keep[w] = a
+                keep[w + 1] = ux
+                keep[w + 2] = uy
+                keep[w + 3] = cs
+                keep[w + 4] = lb
+                continue
+            arc1 = _arc(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
+            if arc1 > thr:
+                continue  # every candidate on this line is at least arc1 long
+            for k in range(4):
+                if not (xe if k < 2 else xi):
+                    continue
+                st = end_b[k] - a
+                if st >= ntol:
+                    if st <= tol:
+                        st = 0.0
+                    if bounding and arc1 + st + B_lo[k] > thr:
+                        continue
+                    if k < 2 and not have_e:
+                        ge = _atan2(me, rho)
+                        A0 = rho * ge
+                        A1 = rho * (two_pi - ge)
+                        have_e = True
+                    elif k >= 2 and not have_i:
+                        gi = _atan2(mi, rho)
+                        A2 = rho * (_PI + gi)
+                        A3 = rho * (_PI - gi)
+                        have_i = True
+                    ak = A0 if k == 0 else (A1 if k == 1 else (A2 if k == 2 else A3))
+                    L = arc1 + st + ak
+                    if L <= thr:
+                        if L < best:
+                            best = L
+                            thr = best + tie * (best + scale)
+                        keep[nk] = L  # the candidate: L, slot, segment lengths
+                        keep[nk + 1] = fams[b + 2 + k]
+                        keep[nk + 2] = arc1
+                        keep[nk + 3] = st
+                        keep[nk + 4] = ak
+                        nk += 5
+        if phase == 0 and ub_min < _INF:
+            # no candidate longer than the threshold of the least upper bound can be picked
+            t = ub_min + tie * (ub_min + scale)
+            thr = t if t < thr else thr
 
     # CC: family_needed's test, then fam.cc (k = r - s2*sigma*rho: ke where s1*sigma = +1)
     rho2 = 2.0 * rho
@@ -504,7 +508,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
             ty = s1 * (c2x - c1x)
             bx = -f * c2y
             by = f * c2x
-            if BOUNDS and thr < _INF:  # lower bounds first (no atan2)
+            if bounding and thr < _INF:  # lower bounds first (no atan2)
                 lb1 = _arc_lb(rho, s1, hx, hy, tx, ty, snap, snap_hi, two_pi)
                 if lb1 > thr or lb1 + _arc_lb(rho, s2, tx, ty, bx, by, snap, snap_hi, two_pi) > thr:
                     continue
@@ -642,24 +646,27 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                     c2y = 0.5 * (c1y + c3y) + sgn * (c3x - c1x) * hd / dd
                     ax = -s1 * (c2y - c1y)
                     ay = s1 * (c2x - c1x)
-                    bx = -s2 * (c3y - c2y)
-                    by = s2 * (c3x - c2x)
-                    gx = -f * c3y
-                    gy = f * c3x
-                    if BOUNDS and thr < _INF:  # lower bounds first (no atan2)
+                    if bounding and thr < _INF:  # lower bounds first (no atan2)
                         lb1 = _arc_lb(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                         if lb1 > thr:
                             continue
+                        bx = -s2 * (c3y - c2y)
+                        by = s2 * (c3x - c2x)
                         lb12 = lb1 + _arc_lb(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
-                        if lb12 > thr or lb12 + _arc_lb(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi) > thr:
+                        if lb12 > thr or lb12 + _arc_lb(rho, s1, bx, by, -f * c3y, f * c3x, snap, snap_hi,
+                                                        two_pi) > thr:
                             continue
                     a1 = _arc(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                     if a1 > thr:
                         continue
+                    bx = -s2 * (c3y - c2y)
+                    by = s2 * (c3x - c2x)
                     a2 = _arc(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
                     a12 = a1 + a2
                     if a12 > thr:
                         continue
+                    gx = -f * c3y
+                    gy = f * c3x
                     a3 = _arc(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi)
                     L = a12 + a3
                     if L <= thr:
@@ -676,17 +683,16 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     # The first pick: the earliest slot within the tie threshold of the shortest.
     thr = best + tie * (best + scale)
     pick = -1
-    first = 1 << 30
+    first = _INF  # (slots are stored as floats, exactly)
     for n in range(0, nk, 5):
         L = keep[n]
-        slot = int(keep[n + 1])
-        if L <= thr and L < _INF and slot < first:
+        if L <= thr and L < _INF and keep[n + 1] < first:
             pick = n
-            first = slot
+            first = keep[n + 1]
     if pick < 0:
         return DECLINED, 0.0, 0.0, 0.0
     L = keep[pick]
-    slot = first
+    slot = int(first)
     g1 = keep[pick + 2]
     g2 = keep[pick + 3]
     g3 = keep[pick + 4]
