@@ -358,15 +358,17 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     # bound is within the threshold. Interpreted, in one pass, without bounds.
     ub_min = _INF
     for phase in range(2):
-        if phase == 0 and not bounding:
+        first_pass = phase == 0
+        if first_pass and not bounding:
             continue
+        stored = bounding and not first_pass
         for i in range(4):
             w = WORK + 5 * i
             b = (8 + i) * 6  # group 2
             s1 = fams[b]
             if s1 == 0:
                 break
-            if phase == 1 and bounding:  # the line as the first pass left it
+            if stored:  # the line as the first pass left it
                 if not keep[w + 4] <= thr:
                     continue
                 a = keep[w]
@@ -374,7 +376,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                 uy = keep[w + 2]
                 cs = keep[w + 3]
             else:
-                if phase == 0:
+                if first_pass:
                     keep[w + 4] = _INF
                 asg = fams[b + 1]
                 if s1 > 0:
@@ -395,7 +397,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                 uy = (a * c1y - sr * c1x) / R1sq
                 la = abs(a)
                 cs = csnap / (la if la > rho else rho)  # fam.csc_snap
-            if phase == 0:
+            if first_pass:
                 lb1, ub1 = _arc_bounds(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
                 lb = _INF
                 for k in range(4):
@@ -424,17 +426,20 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                         st = 0.0
                     if bounding and arc1 + st + B_lo[k] > thr:
                         continue
-                    if k < 2 and not have_e:
-                        ge = _atan2(me, rho)
-                        A0 = rho * ge
-                        A1 = rho * (two_pi - ge)
-                        have_e = True
-                    elif k >= 2 and not have_i:
-                        gi = _atan2(mi, rho)
-                        A2 = rho * (_PI + gi)
-                        A3 = rho * (_PI - gi)
-                        have_i = True
-                    ak = A0 if k == 0 else (A1 if k == 1 else (A2 if k == 2 else A3))
+                    if k < 2:  # the last arc, external (computed once, when first needed)
+                        if not have_e:
+                            ge = _atan2(me, rho)
+                            A0 = rho * ge
+                            A1 = rho * (two_pi - ge)
+                            have_e = True
+                        ak = A0 if k == 0 else A1
+                    else:  # internal
+                        if not have_i:
+                            gi = _atan2(mi, rho)
+                            A2 = rho * (_PI + gi)
+                            A3 = rho * (_PI - gi)
+                            have_i = True
+                        ak = A2 if k == 2 else A3
                     L = arc1 + st + ak
                     if L <= thr:
                         if L < best:
@@ -446,7 +451,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                         keep[nk + 3] = st
                         keep[nk + 4] = ak
                         nk += 5
-        if phase == 0 and ub_min < _INF:
+        if first_pass and ub_min < _INF:
             # no candidate longer than the threshold of the least upper bound can be picked
             t = ub_min + tie * (ub_min + scale)
             thr = t if t < thr else thr
