@@ -121,13 +121,14 @@ SLOT_CODES = {key: np.array([c for _, codes in plan[2] for c in codes], dtype=np
 
 
 @njit
-def _verify(x: float, y: float, th: float, r: float, sigma: float, tol: float, htol: float) -> bool:
-    """fam.verify on floats: (x, y, th) is on the circle (within ``tol`` m) with the tangent heading
-    of ``sigma`` (within ``htol`` rad)."""
+def _verify(x: float, y: float, cth: float, sth: float, r: float, sigma: float, tol: float,
+            htol: float) -> bool:
+    """fam.verify on floats: (x, y) is on the circle (within ``tol`` m) and the heading th (given as
+    cos th, sin th) is its tangent heading for ``sigma`` (within ``htol`` rad)."""
     d = _sqrt(x * x + y * y)
     ds = d if d > 0.0 else 1.0
-    ex = _cos(th) + sigma * y / ds
-    ey = _sin(th) - sigma * x / ds
+    ex = cth + sigma * y / ds
+    ey = sth - sigma * x / ds
     return (abs(d - r) <= tol) & (ex * ex + ey * ey <= htol * htol)
 
 
@@ -726,7 +727,9 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     # fam.tolerances' verification tolerances, at relax = 1 (VERIFY_RELAX[0])
     vtol = consts[5] * (r if r > rho else rho) + consts[6] * d + 10.0 * rnd
     htol = 2.0 * snap + 2.0 * tol / r
-    if _verify(x, y, th, r, outs[o], vtol, htol + 2.0 * snap / r * L):
+    # (c0, s0 are cos th, sin th: those of the last turn, which straights do not change, or of th0;
+    # the sign of a zero sine may differ, which the squares in the test do not see)
+    if _verify(x, y, c0, s0, r, outs[o], vtol, htol + 2.0 * snap / r * L):
         return slot, g1, g2, g3
     return DECLINED, 0.0, 0.0, 0.0
 
