@@ -76,8 +76,9 @@ def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
     group of :data:`_GROUPS` up to 4 families, each (s1, p, the first slot of each of its
     candidates (-1 pads)); s1 = 0 ends a group; p is the second parameter (sigma, or asg for
     CSC); for "empty", s1 = 1 and p = sigma. A candidate's first output is the only one that can
-    be the first pick (its later outputs have the same length and later slots). CCC candidates come in pairs per root. ``outs`` (M x 4,) floats, flat: per slot
-    its sigma and the turn signs of its three codes; ``slots`` (M,): per slot (sigma, codes)."""
+    be the first pick (its later outputs have the same length and later slots). CCC candidates
+    come in pairs per root. ``outs`` (M x 4,) floats, flat: per slot its sigma and the turn signs
+    of its three codes; ``slots`` (M,): per slot (sigma, codes)."""
     groups: dict = {name: [] for name in _GROUPS}
     outs: list = []
     slots: list = []
@@ -204,6 +205,22 @@ def _arc_lb(rho: float, s: float, ax: float, ay: float, bx: float, by: float, lo
 
 
 @njit
+def _keep(keep, nk: int, best: float, thr: float, tie: float, scale: float, L: float, slot: int, g1: float,
+          g2: float, g3: float) -> tuple[int, float, float]:
+    """Put a candidate within the running threshold (length ``L`` m, plan ``slot``, segment lengths
+    m) in the buffer at ``nk``; (the buffer's new end, the shortest so far, its tie threshold)."""
+    if L < best:
+        best = L
+        thr = best + tie * (best + scale)
+    keep[nk] = L
+    keep[nk + 1] = slot
+    keep[nk + 2] = g1
+    keep[nk + 3] = g2
+    keep[nk + 4] = g3
+    return nk + 5, best, thr
+
+
+@njit
 def solve(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
           fams, outs, consts) -> tuple[int, float, float, float]:
     """(slot, seg1, seg2, seg3 (m)) of the plan's first pick if it verifies, else (DECLINED, 0, 0, 0).
@@ -275,15 +292,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
             ok = (abs(de - r) <= tol) & (ex * ex + ey * ey <= _pow(tol / r, two)) & (de > 0.0)
             L = 0.0 if ok else _INF
             if L <= thr and L < _INF:
-                if L < best:
-                    best = L
-                    thr = best + tie * (best + scale)
-                keep[nk] = L  # the candidate: L, slot, segment lengths
-                keep[nk + 1] = fams[b + 2]
-                keep[nk + 2] = 0.0
-                keep[nk + 3] = 0.0
-                keep[nk + 4] = 0.0
-                nk += 5
+                nk, best, thr = _keep(keep, nk, best, thr, tie, scale, L, fams[b + 2], 0.0, 0.0, 0.0)
     # single arcs, where a start circle touches the target (family_needed's test); rare
     if abs(RL - Ki) <= tol or abs(RL - Ke) <= tol or abs(RR - Ki) <= tol or abs(RR - Ke) <= tol:
         for i in range(4):
@@ -314,15 +323,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
             by = f * ex
             L = _arc(rho, s1, hx, hy, bx, by, snap, two_pi - snap, two_pi)
             if L <= thr and L < _INF:
-                if L < best:
-                    best = L
-                    thr = best + tie * (best + scale)
-                keep[nk] = L  # the candidate: L, slot, segment lengths
-                keep[nk + 1] = fams[b + 2]
-                keep[nk + 2] = L
-                keep[nk + 3] = 0.0
-                keep[nk + 4] = 0.0
-                nk += 5
+                nk, best, thr = _keep(keep, nk, best, thr, tie, scale, L, fams[b + 2], L, 0.0, 0.0)
 
     # CSC. fam.csc_ends: per end (tau, bsg) = (-1, -1), (-1, +1), (+1, -1), (+1, +1) the tangent
     # point b = bsg*m, whether it exists and the last arc arc3 (fam.csc_last, fam.csc_end). The
@@ -443,15 +444,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                         ak = A2 if k == 2 else A3
                     L = arc1 + st + ak
                     if L <= thr:
-                        if L < best:
-                            best = L
-                            thr = best + tie * (best + scale)
-                        keep[nk] = L  # the candidate: L, slot, segment lengths
-                        keep[nk + 1] = fams[b + 2 + k]
-                        keep[nk + 2] = arc1
-                        keep[nk + 3] = st
-                        keep[nk + 4] = ak
-                        nk += 5
+                        nk, best, thr = _keep(keep, nk, best, thr, tie, scale, L, fams[b + 2 + k], arc1, st, ak)
         if first_pass and ub_min < _INF:
             # no candidate longer than the threshold of the least upper bound can be picked
             t = ub_min + tie * (ub_min + scale)
@@ -524,15 +517,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
             a2 = _arc(rho, s2, tx, ty, bx, by, snap, snap_hi, two_pi)
             L = a1 + a2
             if L <= thr:
-                if L < best:
-                    best = L
-                    thr = best + tie * (best + scale)
-                keep[nk] = L  # the candidate: L, slot, segment lengths
-                keep[nk + 1] = fams[b + 2 + j]
-                keep[nk + 2] = a1
-                keep[nk + 3] = a2
-                keep[nk + 4] = 0.0
-                nk += 5
+                nk, best, thr = _keep(keep, nk, best, thr, tie, scale, L, fams[b + 2 + j], a1, a2, 0.0)
 
     # CCC, only if no candidate so far is <= pi*rho (fam.ccc_floor; decided once, as the plan
     # does); fam.ccc's scalar branch (k = r - s1*sigma*rho: ki where s1*sigma = +1)
@@ -676,15 +661,8 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                     a3 = _arc(rho, s1, bx, by, gx, gy, snap, snap_hi, two_pi)
                     L = a12 + a3
                     if L <= thr:
-                        if L < best:
-                            best = L
-                            thr = best + tie * (best + scale)
-                        keep[nk] = L  # the candidate: L, slot, segment lengths
-                        keep[nk + 1] = fams[b + 2 + 2 * root + j]
-                        keep[nk + 2] = a1
-                        keep[nk + 3] = a2
-                        keep[nk + 4] = a3
-                        nk += 5
+                        nk, best, thr = _keep(keep, nk, best, thr, tie, scale, L, fams[b + 2 + 2 * root + j], a1, a2,
+                                              a3)
 
     # The first pick: the earliest slot within the tie threshold of the shortest.
     thr = best + tie * (best + scale)
@@ -794,8 +772,10 @@ _solve_into_py = getattr(_solve_into, "py_func", _solve_into)
 def interpreted(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
                 fams, outs, consts) -> tuple[int, float, float, float]:
     """:func:`solve`, interpreted (the kernel's own code; its small helpers are compiled when numba
-    is available), with a list as its buffer (:data:`PY_TABLES` are fastest here)."""
-    return _solve_into_py(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, [0.0] * KEEP_SIZE)
+    is available, and then take an array as the buffer; else a list, faster here)."""
+    keep = np.empty(KEEP_SIZE) if JIT else [0.0] * KEEP_SIZE
+    slot, g1, g2, g3 = _solve_into_py(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, keep)
+    return slot, float(g1), float(g2), float(g3)
 
 
 
