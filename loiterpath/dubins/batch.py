@@ -28,6 +28,8 @@ _WORDS = np.array(
     ["".join(fam.CODE_KIND[(i >> sh) & 3] for sh in (4, 2, 0)) for i in range(64)], dtype="<U3"
 )
 _SIGN = np.array(fam.CODE_SIGN)
+#: "cw", "ccw" by sigma > 0.
+_DIRECTION_NAMES = np.array(["cw", "ccw"])
 
 
 @dataclass(frozen=True)
@@ -271,9 +273,9 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
         seg[:] = 0.0
         _solve_numpy(cols, direction, sigma, codes, seg)
         codes, seg = _compact(codes, seg)
-    word = _WORDS[codes[:, 0] * 16 + codes[:, 1] * 4 + codes[:, 2]]
+    word = _WORDS.take(codes[:, 0] * 16 + codes[:, 1] * 4 + codes[:, 2])
     length = seg[:, 0] + seg[:, 1] + seg[:, 2]
-    direction_arr = np.where(sigma > 0, "ccw", "cw")
+    direction_arr = _DIRECTION_NAMES.take((sigma > 0).view(np.int8))
     out = dict(length=length, word=word, segment_lengths=seg, direction=direction_arr,
                starts=np.array(st, dtype=float), turn_radii=np.array(rho, dtype=float))
     for arr in out.values():
