@@ -5,8 +5,8 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -48,19 +48,20 @@ def test_bad_input_exits_2(argv, capsys):
     assert "error" in capsys.readouterr().err
 
 
-def _free_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
 def test_runs_until_ctrl_c():
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "loiterpath", "sim", "--listen", f"udpin:127.0.0.1:{port}",
-                             "--speedup", "10", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    # port 0: the system picks a free port, and the status line on stderr says which (a port
+    # probed free beforehand could be taken by another test meanwhile)
+    proc = subprocess.Popen([sys.executable, "-m", "loiterpath", "sim", "--listen", "udpin:127.0.0.1:0",
+                             "--speedup", "10"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = ""
+    found = None
+    while found is None:  # (until the status line, or the end of stderr if the process exits)
+        line = proc.stderr.readline().decode()
+        seen += line
+        found = re.search(r"listening on udpout:127\.0\.0\.1:(\d+)", line)
+        assert line or found, seen
+    port = int(found.group(1))
     try:
         m = None
         deadline = time.monotonic() + 60
