@@ -771,17 +771,18 @@ _solve_into_py = getattr(_solve_into, "py_func", _solve_into)
 
 def interpreted(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
                 fams, outs, consts) -> tuple[int, float, float, float]:
-    """:func:`solve`, interpreted (the kernel's own code; its small helpers are compiled when numba
-    is available, and then take an array as the buffer; else a list, faster here)."""
+    """:func:`solve`, interpreted: the kernel's own code. Where numba is available its small
+    helpers are compiled, so the buffer is an array (a compiled helper takes no list); else it is
+    a list, which is faster interpreted."""
     keep = np.empty(KEEP_SIZE) if JIT else [0.0] * KEEP_SIZE
     slot, g1, g2, g3 = _solve_into_py(x0, y0, th0, cx, cy, r, rho, fams, outs, consts, keep)
     return slot, float(g1), float(g2), float(g3)
 
 
-
-
 #: The kernel entry :func:`first_pick` calls (with the direction's :data:`TABLES`).
 _entry = _checked if JIT else interpreted
+
+
 def first_pick(x0: float, y0: float, th0: float, cx: float, cy: float, r: float, rho: float,
                direction: str) -> Optional[Result]:
     """(sigma, codes, segment lengths (m)) of the plan's first pick if it verifies, else None (the

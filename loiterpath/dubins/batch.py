@@ -254,12 +254,12 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
     if np.any(rho <= 0.0):
         raise ValueError("turn_radii must be > 0")
     cols = tuple(np.ascontiguousarray(a) for a in (st[:, 0], st[:, 1], st[:, 2], ce[:, 0], ce[:, 1], r, rho))
-    slot = np.empty(n, dtype=np.int64)
-    seg = np.empty((n, 3))
-    codes = np.empty((n, 3), dtype=np.int64)
     sigma = np.empty(n)
     if _scalar.JIT:  # the compiled kernel (which also drops zero-length pieces); declined rows
         # through numpy, in the batch's own chunks
+        slot = np.empty(n, dtype=np.int64)
+        seg = np.empty((n, 3))
+        codes = np.empty((n, 3), dtype=np.int64)
         _scalar.solve_rows(*cols, *_scalar.TABLES[direction], _scalar.SLOT_CODES[direction], slot, seg, codes,
                            sigma)
         declined = np.flatnonzero(slot < 0)
@@ -269,8 +269,8 @@ def shortest_paths_to_circle(starts, centers, radii, turn_radii, direction: str 
             _solve_numpy(cols, direction, sigma, raw_codes, raw_seg, declined)
             codes[declined], seg[declined] = _compact(raw_codes[declined], raw_seg[declined])
     else:
-        codes[:] = 0
-        seg[:] = 0.0
+        codes = np.zeros((n, 3), dtype=np.int64)
+        seg = np.zeros((n, 3))
         _solve_numpy(cols, direction, sigma, codes, seg)
         codes, seg = _compact(codes, seg)
     word = _WORDS.take(codes[:, 0] * 16 + codes[:, 1] * 4 + codes[:, 2])
