@@ -51,6 +51,12 @@ ILL_CONDITIONED = 1e6
 VERIFY_RELAX = (1.0, 1e3)
 #: Candidates within this relative length of the shortest tie; the earliest family wins.
 TIE_REL = 1e-12
+#: A CCC candidate whose middle turn b is clearly not reflex, sin(b) > REFLEX_SLACK / 4 with
+#: b < pi, is dropped: the middle arc of an optimal CCC path exceeds pi (Dubins 1957), so such a
+#: candidate is never the shortest. Tested on the junction headings a, b (|a| = |b| = 2 rho) as
+#: s2 * cross(a, b) > REFLEX_SLACK * rho^2: b in (0.01, pi - 0.01) rad. Near pi, where a
+#: root's two middle circles meet, and near 0 (CCC degenerating to one arc) nothing is dropped.
+REFLEX_SLACK = 0.04
 
 
 class _ScalarOps:
@@ -307,7 +313,8 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
     cross(c1, c3)^2 + D^4/16 - rho^2 D^2 = 0 (D = |c3 - c1|) is quadratic in D^2. It is solved in
     the shifted unknowns v = D^2 - (R1-K)^2 = 4 K R1 sin^2(chi/2) and w = (R1+K)^2 - D^2 =
     4 K R1 cos^2(chi/2), each from its own quadratic (so a small one is accurate), polished by one
-    Newton step; chi is +-. Four candidates. (In this frame the quartic of the paper's appendix, in
+    Newton step; chi is +-. Four candidates, less those whose middle turn is clearly below pi
+    (:data:`REFLEX_SLACK`). (In this frame the quartic of the paper's appendix, in
     t = tan(chi/2), is biquadratic, so no general quartic solver is needed; its printed
     coefficients are wrong, this relation was re-derived and checked symbolically.) For each root
     the middle circle is the one making the junctions collinear with the origin:
@@ -402,8 +409,10 @@ def ccc(ops, c1x, c1y, R1, hx, hy, r, rho, s1, sigma, tol):
 
 
 def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho, snap):
-    """The two CCC candidates (c3 at +-chi) of one root: the collinear middle circle and arcs."""
+    """The two CCC candidates (c3 at +-chi) of one root: the collinear middle circle and arcs; a
+    candidate whose middle turn is clearly below pi does not exist (:data:`REFLEX_SLACK`)."""
     s2 = -s1
+    slack = REFLEX_SLACK * (rho * rho)
     out = []
     for sg in (1.0, -1.0):
         c3x = K * (cchi * ex - sg * schi * ey)
@@ -416,10 +425,14 @@ def _ccc_arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho, 
         ay = s1 * (c2x - c1x)
         bx = -s2 * (c3y - c2y)
         by = s2 * (c3x - c2x)
+        drop = s2 * (ax * by - ay * bx) > slack
+        if ops.scalar and drop:
+            out.append((INF, 0.0, 0.0, 0.0))
+            continue
         a1 = rho * arc_angle(ops, s1, hx, hy, ax, ay, snap)
         a2 = rho * arc_angle(ops, s2, ax, ay, bx, by, snap)
         a3 = rho * arc_angle(ops, s1, bx, by, -f * c3y, f * c3x, snap)
-        out.append((a1 + a2 + a3, a1, a2, a3))
+        out.append((ops.where(drop, INF, a1 + a2 + a3), a1, a2, a3))
     return out
 
 

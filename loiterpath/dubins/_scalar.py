@@ -21,6 +21,9 @@ function it mirrors; the bit-identity tests keep the copies in step), but
   cheaper than the polynomial, and these bounds are skipped;
 * verifies only the first pick (plan order among those within the threshold of the shortest).
 
+A CCC candidate whose middle turn is clearly below pi does not exist for the families either
+(:data:`._families.REFLEX_SLACK`), so the kernel drops it before bounding it.
+
 :func:`solve` is written for numba's nopython mode and, with numba installed, compiled (see
 :mod:`._jit`; ``LOITERPATH_NO_JIT=1`` keeps it interpreted); the compiled and interpreted kernels
 give the same floats, bit for bit. So it takes the plan and :mod:`._families`' constants as
@@ -63,10 +66,10 @@ OUT_OF_RANGE = -2
 _GROUPS = ("empty", "arc", "csc", "cc", "ccc")
 #: The constants :func:`solve` reads (an argument, so a compiled kernel cached on disk never sees
 #: stale values of :mod:`._families`): 2 pi, ARC_SNAP, TOL_REL, TIE_REL, SQRT3, VERIFY_REL,
-#: VERIFY_FAR, and the exponents 2 and 3 of the original ``**`` (as data, LLVM cannot rewrite
-#: pow(x, 2.0) into x * x, which differs from the C library's pow in ~0.1% of cases).
+#: VERIFY_FAR, the exponents 2 and 3 of the original ``**`` (as data, LLVM cannot rewrite
+#: pow(x, 2.0) into x * x, which differs from the C library's pow in ~0.1% of cases), REFLEX_SLACK.
 CONSTS = (fam.TWO_PI, fam.ARC_SNAP, fam.TOL_REL, fam.TIE_REL, fam.SQRT3, fam.VERIFY_REL, fam.VERIFY_FAR,
-          2.0, 3.0)
+          2.0, 3.0, fam.REFLEX_SLACK)
 
 
 def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
@@ -173,7 +176,8 @@ def _angle(yv: float, xv: float, two_pi: float) -> float:
     z = (v if u > v else u) / m
     w = z * z
     c = _ATAN_POLY
-    t = z * (c[0] + w * (c[1] + w * (c[2] + w * (c[3] + w * (c[4] + w * (c[5] + w * c[6]))))))
+    w2 = w * w  # P(w) by Estrin's scheme: shorter dependency chains than Horner's
+    t = z * (((c[0] + w * c[1]) + w2 * (c[2] + w * c[3])) + (w2 * w2) * ((c[4] + w * c[5]) + w2 * c[6]))
     if u > v:
         t = 0.5 * _PI - t
     if xv < 0.0:
@@ -526,6 +530,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
         sq3p = 2.0 + sq3
         p2 = 16.0 * rho * rho
         q4 = 0.25 * p2
+        slack = consts[9] * rho_sq
         r4 = 4.0 * rho + tol
         for i in range(4):
             b = (16 + i) * 6  # group 4
@@ -637,12 +642,14 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                     c2y = 0.5 * (c1y + c3y) + sgn * (c3x - c1x) * hd / dd
                     ax = -s1 * (c2y - c1y)
                     ay = s1 * (c2x - c1x)
+                    bx = -s2 * (c3y - c2y)
+                    by = s2 * (c3x - c2x)
+                    if s2 * (ax * by - ay * bx) > slack:  # a middle turn clearly below pi
+                        continue
                     if bounding and thr < _INF:  # lower bounds first (no atan2)
                         lb1 = _arc_lb(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                         if lb1 > thr:
                             continue
-                        bx = -s2 * (c3y - c2y)
-                        by = s2 * (c3x - c2x)
                         lb12 = lb1 + _arc_lb(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
                         if lb12 > thr or lb12 + _arc_lb(rho, s1, bx, by, -f * c3y, f * c3x, snap, snap_hi,
                                                         two_pi) > thr:
@@ -650,8 +657,6 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                     a1 = _arc(rho, s1, hx, hy, ax, ay, snap, snap_hi, two_pi)
                     if a1 > thr:
                         continue
-                    bx = -s2 * (c3y - c2y)
-                    by = s2 * (c3x - c2x)
                     a2 = _arc(rho, s2, ax, ay, bx, by, snap, snap_hi, two_pi)
                     a12 = a1 + a2
                     if a12 > thr:
