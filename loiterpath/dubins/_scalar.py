@@ -22,7 +22,9 @@ function it mirrors; the bit-identity tests keep the copies in step), but
 * verifies only the first pick (plan order among those within the threshold of the shortest).
 
 A CCC candidate whose middle turn is clearly below pi does not exist for the families either
-(:data:`._families.REFLEX_SLACK`), so the kernel drops it before bounding it.
+(:data:`._families.REFLEX_SLACK`), so the kernel drops it before bounding it. Compiled, it also
+skips a whole CCC root when the reflex middle turn that the root's kept candidates must have
+(2 pi minus the angle of its circles' triangle, bounded without atan2) exceeds the threshold.
 
 :func:`solve` is written for numba's nopython mode and, with numba installed, compiled (see
 :mod:`._jit`; ``LOITERPATH_NO_JIT=1`` keeps it interpreted); the compiled and interpreted kernels
@@ -64,12 +66,34 @@ DECLINED = -1
 OUT_OF_RANGE = -2
 #: Group of a family in the kernel's tables, in the kernel's evaluation order.
 _GROUPS = ("empty", "arc", "csc", "cc", "ccc")
+#: atan(z) ~ z * P(z*z) on [0, 1], P's coefficients (lowest first): a weighted least-squares fit
+#: whose error is at most 2.5e-7 rad (tests measure it on a dense grid) ...
+_ATAN_POLY = (0.9999961115136375, -0.33317367943842513, 0.19807814601280763, -0.1323333854149209,
+              0.0796236091043945, -0.033604166816711106, 0.006811775806493933)
+#: ... and the bound :func:`_arc_bounds` assumes (rad): four times that, which also covers rounding.
+ATAN_ERR = 1e-6
+#: The kernel's estimate of the angle at a CCC root's middle circle, 2 _angle(dd / 2, hd), is within
+#: PHI_ERR (rad) of the angle of the triangle the candidates' arcs are computed from: twice
+#: ATAN_ERR, and 1e-9 for that triangle's rounding (below 1e-12 while K + R1 <= ROOT_GUARD rho).
+PHI_ERR = 2.0 * ATAN_ERR + 1e-9
+#: The root bound is used only for circles within this many turn radii of the centre (see PHI_ERR).
+ROOT_GUARD = 1e3
+
+
+def reflex_phi(slack: float) -> float:
+    """Angle (rad) beyond which a CCC root's non-reflex candidate is surely dropped: its middle turn
+    phi then has sin(phi) > slack / 4 (``fam.REFLEX_SLACK``) with a 10 % margin, and it stays so
+    within the errors (:data:`PHI_ERR`) of the kernel's estimate of phi."""
+    return 1.1 * math.asin(slack / 4.0) + PHI_ERR
+
+
 #: The constants :func:`solve` reads (an argument, so a compiled kernel cached on disk never sees
 #: stale values of :mod:`._families`): 2 pi, ARC_SNAP, TOL_REL, TIE_REL, SQRT3, VERIFY_REL,
 #: VERIFY_FAR, the exponents 2 and 3 of the original ``**`` (as data, LLVM cannot rewrite
-#: pow(x, 2.0) into x * x, which differs from the C library's pow in ~0.1% of cases), REFLEX_SLACK.
+#: pow(x, 2.0) into x * x, which differs from the C library's pow in ~0.1% of cases), REFLEX_SLACK,
+#: and :func:`reflex_phi` of it.
 CONSTS = (fam.TWO_PI, fam.ARC_SNAP, fam.TOL_REL, fam.TIE_REL, fam.SQRT3, fam.VERIFY_REL, fam.VERIFY_FAR,
-          2.0, 3.0, fam.REFLEX_SLACK)
+          2.0, 3.0, fam.REFLEX_SLACK, reflex_phi(fam.REFLEX_SLACK))
 
 
 def _tables(sigmas: tuple[float, ...]) -> tuple[tuple, tuple, tuple]:
@@ -153,12 +177,6 @@ WORK = 5 * 64
 KEEP_SIZE = WORK + 5 * 4
 
 
-#: atan(z) ~ z * P(z*z) on [0, 1], P's coefficients (lowest first): a weighted least-squares fit
-#: whose error is at most 2.5e-7 rad (tests measure it on a dense grid) ...
-_ATAN_POLY = (0.9999961115136375, -0.33317367943842513, 0.19807814601280763, -0.1323333854149209,
-              0.0796236091043945, -0.033604166816711106, 0.006811775806493933)
-#: ... and the bound :func:`_arc_bounds` assumes (rad): four times that, which also covers rounding.
-ATAN_ERR = 1e-6
 #: Whether the kernel bounds its candidates before computing their turns with atan2: when compiled.
 #: Interpreted, atan2 is cheaper than the polynomial, and the kernel computes every turn it needs.
 BOUNDS: bool = JIT
@@ -343,7 +361,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     bounding = BOUNDS  # (a local: cheaper to read when interpreted)
     if bounding:
         ge_a = _angle(me, rho, two_pi)
-        gi_a = _angle(mi, rho, two_pi)
+        gi_a = _angle(mi, rho, two_pi) if xi else 0.0  # (internal ends exist only if xi)
         B_lo = (rho * (ge_a - ATAN_ERR), rho * (two_pi - (ge_a + ATAN_ERR)), rho * (_PI + (gi_a - ATAN_ERR)),
                 rho * (_PI - (gi_a + ATAN_ERR)))
         B_hi = (rho * (ge_a + ATAN_ERR), rho * (two_pi - (ge_a - ATAN_ERR)), rho * (_PI + (gi_a + ATAN_ERR)),
@@ -531,6 +549,7 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
         p2 = 16.0 * rho * rho
         q4 = 0.25 * p2
         slack = consts[9] * rho_sq
+        ph_lo = consts[10]
         r4 = 4.0 * rho + tol
         for i in range(4):
             b = (16 + i) * 6  # group 4
@@ -620,10 +639,18 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                 if not (hsq >= lo2 and u > 0.0):
                     continue
                 hd = _sqrt(hsq if hsq > 0.0 else 0.0)
+                dd = _sqrt(u)
+                if bounding and thr < two_pi * rho and K + R1 <= ROOT_GUARD * rho:
+                    # The root's candidates turn phi or 2 pi - phi on the middle circle, phi the
+                    # angle at c2 of the triangle c1 c2 c3 (tan(phi / 2) = dd / (2 hd)). Away from 0
+                    # and pi the phi one is dropped (REFLEX_SLACK), and 2 pi - phi alone may already
+                    # exceed the threshold: then no candidate of this root can be kept.
+                    ph = 2.0 * _angle(0.5 * dd, hd, two_pi)
+                    if ph > ph_lo and ph < _PI - ph_lo and rho * (two_pi - (ph + PHI_ERR)) > thr:
+                        continue
                 # fam._ccc_arcs
                 cchi = (w - v) / s4
                 schi = 2.0 * _sqrt(v * w) / s4
-                dd = _sqrt(u)
                 cex = cchi * ex
                 sey = schi * ey
                 cey = cchi * ey

@@ -1,15 +1,20 @@
 """The CCC candidates whose middle turn is clearly below pi are dropped (``_families.REFLEX_SLACK``):
 Dubins' condition (an optimal CCC path's middle arc exceeds pi) says they are never the shortest.
 Checked here against the candidates themselves, computed with the drop turned off: none of them
-is the answer or ties with it, and dropping them changes no answer."""
+is the answer or ties with it, and dropping them changes no answer. Also the geometry the
+compiled kernel's root bound rests on: a root's kept candidate turns 2 pi - phi on the middle
+circle."""
 
 from __future__ import annotations
 
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from loiterpath.dubins import _families as fam
+from loiterpath.dubins import _scalar
 from loiterpath.dubins import shortest_path_to_circle
 from loiterpath.dubins.circle import _solve_reference
 
@@ -69,3 +74,42 @@ def test_dropping_them_changes_no_answer(monkeypatch, direction):
     kept = [_solve_reference(*a, direction) for a in args]
     monkeypatch.setattr(fam, "REFLEX_SLACK", math.inf)
     assert [_solve_reference(*a, direction) for a in args] == kept
+
+
+# ------------------------------------------------------------------ the compiled kernel's root bound
+
+_TWO_PI = 2.0 * math.pi
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(r=st.floats(0.5, 500.0), ratio=st.floats(0.2, 5.0), dist=st.floats(0.0, 5.0),
+       bearing=st.floats(0.0, _TWO_PI), heading=st.floats(-math.pi, math.pi),
+       direction=st.sampled_from(["cw", "ccw"]))
+def test_kept_candidates_of_a_root_have_the_reflex_middle_turn(r, ratio, dist, bearing, heading, direction):
+    """What the kernel's root bound assumes (``_scalar.PHI_ERR``, ``reflex_phi``): where the angle phi
+    at the middle circle (2 atan2(dd / 2, hd), estimated by _angle) is away from 0 and pi, every
+    candidate of the root that is kept turns 2 pi - phi on the middle circle, and the other one
+    is dropped."""
+    rho = r * ratio
+    start = (dist * rho * math.cos(bearing), dist * rho * math.sin(bearing), heading)
+    seen = []
+    arcs = fam._ccc_arcs
+
+    def spy(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho_, snap):
+        out = arcs(ops, s1, K, cchi, schi, ex, ey, c1x, c1y, hh, dd, hx, hy, f, rho_, snap)
+        seen.append((K + math.hypot(c1x, c1y), hh, dd, rho_, out))
+        return out
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(fam, "_ccc_arcs", spy)
+        _solve_reference(*start, 0.0, 0.0, r, rho, direction)
+    ph_lo = _scalar.reflex_phi(fam.REFLEX_SLACK)
+    for reach, hh, dd, rho_, out in seen:
+        ph = 2.0 * _scalar._angle(0.5 * dd, hh, _TWO_PI)
+        if reach > _scalar.ROOT_GUARD * rho_ or not ph_lo < ph < math.pi - ph_lo:
+            continue
+        kept = [g2 for L, _, g2, _ in out if L < math.inf]
+        assert len(kept) <= 1, out
+        for g2 in kept:
+            assert g2 >= rho_ * (_TWO_PI - (ph + _scalar.PHI_ERR)), (g2 / rho_, ph)
+            assert abs(g2 / rho_ - (_TWO_PI - 2.0 * math.atan2(0.5 * dd, hh))) < 1e-9
