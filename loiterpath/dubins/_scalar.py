@@ -375,6 +375,14 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
     pmin = -2.0 * rho * tol
     rho_sq = rho * rho
     csnap = arc_snap * rho + 2.0 * tol
+    # fam.csc_line's |a|, a^2 + rho^2 and snap (fam.csc_snap) depend only on the start circle: the
+    # same floats for both signs of a (asg = +-1), so computed once per circle
+    la_L = _sqrt(pL if pL > 0.0 else 0.0)
+    la_R = _sqrt(pR if pR > 0.0 else 0.0)
+    R1sq_L = la_L * la_L + rho_sq
+    R1sq_R = la_R * la_R + rho_sq
+    cs_L = csnap / (la_L if la_L > rho else rho)
+    cs_R = csnap / (la_R if la_R > rho else rho)
     # Per line, fam.csc_line's (a, u, snap), then fam.csc_finish of its four ends (external b = -m,
     # +m, then internal b = -m, +m). Compiled, in two passes: the first (no atan2) keeps each
     # line's (a, u, snap) and a lower bound of its candidates in the work part of the buffer, and
@@ -407,20 +415,21 @@ def _solve_into(x0: float, y0: float, th0: float, cx: float, cy: float, r: float
                     c1x = lx
                     c1y = ly
                     power = pL
+                    R1sq = R1sq_L
+                    cs = cs_L
                 else:
                     c1x = rx
                     c1y = ry
                     power = pR
+                    R1sq = R1sq_R
+                    cs = cs_R
                 # fam.csc_line
                 if not power >= pmin:
                     continue
-                a = asg * _sqrt(power if power > 0.0 else 0.0)
-                R1sq = a * a + rho_sq
+                a = asg * (la_L if s1 > 0 else la_R)
                 sr = s1 * rho
                 ux = (a * c1x + sr * c1y) / R1sq
                 uy = (a * c1y - sr * c1x) / R1sq
-                la = abs(a)
-                cs = csnap / (la if la > rho else rho)  # fam.csc_snap
             if first_pass:
                 lb1, ub1 = _arc_bounds(rho, s1, hx, hy, ux, uy, cs, two_pi - cs, two_pi)
                 lb = _INF
