@@ -55,7 +55,8 @@ TIE_REL = 1e-12
 #: b < pi, is dropped: the middle arc of an optimal CCC path exceeds pi (Dubins 1957), so such a
 #: candidate is never the shortest. Tested on the junction headings a, b (|a| = |b| = 2 rho) as
 #: s2 * cross(a, b) > REFLEX_SLACK * rho^2: b in (0.01, pi - 0.01) rad. Near pi, where a
-#: root's two middle circles meet, and near 0 (CCC degenerating to one arc) nothing is dropped.
+#: root's two middle circles meet, and near 0, where a CCC approaches a CSC whose straight
+#: vanishes (its excess over that CSC shrinks like b^3), nothing is dropped.
 REFLEX_SLACK = 0.04
 
 
