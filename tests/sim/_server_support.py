@@ -176,6 +176,10 @@ def upload(m, items, *, timeout_s: float = 20.0):
         if msg is None:
             continue
         if msg.get_type() == "MISSION_ACK":
+            if msg.type == mavutil.mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                # the answer to an item sent twice (the vehicle re-asked before our reply reached
+                # it, as under load): the upload goes on, as on ArduPilot
+                continue
             return msg
         it = items[msg.seq]
         it.target_system, it.target_component = m.target_system, m.target_component
