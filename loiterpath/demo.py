@@ -319,9 +319,9 @@ def run_demo(out_dir: str | Path = "loiterpath-demo", *, arduplane: Optional[str
     sitl = handle = None
     report(0, 1, "starting the simulator")
     if arduplane is not None:
-        from .sim.arduplane import ArduPlaneSITL
+        from .sim.arduplane import ArduPlaneSITL, free_instance
 
-        inst = instance if instance is not None else _free_instance()
+        inst = instance if instance is not None else free_instance()
         sitl = ArduPlaneSITL(binary=arduplane, home=(*home, CMAC_HEADING_DEG), speedup=speedup, instance=inst)
         sitl.start(timeout_s=120.0)
         url = sitl.connection_string
@@ -389,27 +389,6 @@ def _vehicle_time(link) -> float:
         return wait_sample(link, timeout_s=5.0).time_s
     except OperationError:
         return math.nan
-
-
-def _free_instance() -> int:
-    """A SITL instance whose MAVLink ports are free now (5760 + 10 N .. + 3)."""
-    import random
-    import socket
-
-    rng = random.Random()
-    for _ in range(200):
-        n = rng.randrange(1, 2000)
-        ok = True
-        for k in (0, 2, 3):
-            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-                try:
-                    s.bind(("127.0.0.1", 5760 + 10 * n + k))
-                except OSError:
-                    ok = False
-                    break
-        if ok:
-            return n
-    raise OperationError("no free ArduPlane SITL instance (ports 5760 + 10 N) found")
 
 
 __all__ = ["CMAC_HOME", "DemoResult", "arm_with_retry", "run_demo", "takeoff_mission", "wait_holding"]

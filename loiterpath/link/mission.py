@@ -34,6 +34,7 @@ from __future__ import annotations
 import collections
 import logging
 import math
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -57,6 +58,7 @@ from ..mission.items import (
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_DENIED,
     MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_NO_SPACE,
     MAV_MISSION_OPERATION_CANCELLED,  # noqa: F401  (part of this module's names)
     MAV_MISSION_TYPE_MISSION,
     MAV_MISSION_UNSUPPORTED,
@@ -338,18 +340,48 @@ def _verify_failed(link: Link, exc: Exception) -> Exception:
 
 
 # ----------------------------------------------------------------------------- upload
+_CAPACITY_TEXT = re.compile(r"Only (\d+) items are supported")
+
+
+def _storage_capacity(link: Link, wait_s: float) -> Optional[int]:
+    """The item capacity ArduPilot names in the STATUSTEXT it sends with MISSION_ACK(NO_SPACE)
+    ("Only N items are supported"), waiting up to ``wait_s`` for it; None when not said."""
+    def said() -> Optional[int]:
+        for text in reversed(link.recent_statustext()[-4:]):
+            m = _CAPACITY_TEXT.search(text)
+            if m:
+                return int(m.group(1))
+        return None
+
+    found = said()
+    if found is None and wait_s > 0:
+        link.recv_match("STATUSTEXT", wait_s, condition=lambda m: _CAPACITY_TEXT.search(str(m.text)) is not None)
+        found = said()
+    return found
+
+
+def _storage_not_ready(link: Link, capacity: Optional[int]) -> bool:
+    """NO_SPACE that means "not yet": ArduPilot answers every MISSION_COUNT so (capacity 0) for about a
+    second after boot, until its mission storage is initialised."""
+    return capacity == 0 or (capacity is None and link.autopilot == "ardupilot")
+
+
 def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout_s: float = 0.25,
            retries: int = 5, progress: Optional[ProgressCallback] = None,
-           verify: bool = True) -> UploadResult:
+           verify: bool = True, not_ready_s: float = 5.0) -> UploadResult:
     """Upload ``mission`` and (``verify=True``, the default) read it back and compare.
+
+    ``not_ready_s``: how long (wall-clock s from the call) a vehicle whose mission storage is not
+    ready yet (ArduPilot right after boot: NO_SPACE, "Only 0 items are supported") is waited for,
+    re-sending MISSION_COUNT; 0 disables the wait. A NO_SPACE naming a real capacity is final at once.
 
     Raises :class:`Rejected` (error MISSION_ACK, named), :class:`Timeout`/:class:`LinkLost`,
     :class:`MissionMismatch`; each carries ``mission_may_be_partial``. ``InputError`` when the
     mission's home convention does not match the vehicle's autopilot.
     """
     check_conventions(link, mission)
-    if timeout_s <= 0 or item_timeout_s <= 0 or retries < 0:
-        raise InputError("timeouts must be > 0 s and retries >= 0")
+    if timeout_s <= 0 or item_timeout_s <= 0 or retries < 0 or not not_ready_s >= 0:
+        raise InputError("timeouts must be > 0 s, not_ready_s >= 0 and retries >= 0")
     count = len(mission.items)
     item_timeout_s = min(item_timeout_s, timeout_s)
     stall_limit = timeout_s * (retries + 1)
@@ -369,6 +401,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
     verify_s = 0.0
     verify_progress = (None if progress is None else (lambda d, t, w: progress(d, t, "verifying (download)")))
     notes: list[str] = []
+    not_ready_noted = False
     t0 = time.monotonic()
 
     def send_count() -> None:
@@ -437,6 +470,31 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
                     break
                 log.info("ignoring MISSION_ACK(ACCEPTED) before all items were sent")
                 continue
+            if code == MAV_MISSION_NO_SPACE and not got_request:
+                capacity = _storage_capacity(link, min(0.2, timeout_s))
+                waited = time.monotonic() - t0
+                if _storage_not_ready(link, capacity) and waited < not_ready_s:
+                    if not not_ready_noted:
+                        notes.append("the vehicle's mission storage was not ready yet (NO_SPACE"
+                                     + (", 'Only 0 items are supported'" if capacity == 0 else "")
+                                     + "); MISSION_COUNT re-sent until it was")
+                        not_ready_noted = True
+                    link.recv_match("HEARTBEAT", min(0.2, not_ready_s - waited))  # pace the retries
+                    send_count()
+                    next_resend = time.monotonic() + timeout_s
+                    continue
+                if capacity is not None and capacity > 0:
+                    real = count - 1 if link.autopilot == "ardupilot" else count
+                    raise Rejected(f"upload rejected by the vehicle in reply to MISSION_COUNT: "
+                                   f"{describe_result(code)}: it holds at most {capacity} items, this "
+                                   f"mission has {real}", code=code, code_name=mission_result_name(code),
+                                   mission_may_be_partial=False, mission_note=False)
+                if _storage_not_ready(link, capacity):
+                    raise Rejected(f"upload rejected by the vehicle in reply to MISSION_COUNT: "
+                                   f"{describe_result(code)}, still after {waited:.1f} s (its mission "
+                                   f"storage never became ready)", code=code,
+                                   code_name=mission_result_name(code), mission_may_be_partial=False,
+                                   mission_note=False)
             if code == MAV_MISSION_INVALID_SEQUENCE:
                 log.debug("vehicle reported an out-of-sequence item (recoverable)")
                 nxt = None if probing is None else probing + 1

@@ -13,7 +13,7 @@ The command line is the one ArduPilot's ``Tools/autotest/sim_vehicle.py`` builds
   parameter unknown to the firmware is silently ignored (so a file may carry both old and new
   parameter names). Defaults only apply to parameters not already saved in ``eeprom.bin`` in the
   working directory; ``-w`` wipes it first.
-- ``-I N`` adds ``10 * N`` to every port. SERIAL0 is a TCP server on ``5760 + 10 * N`` and, by
+- ``-I N`` adds ``10 * N`` to every port; N is kept in 8 bits, so it must be in 0..255. SERIAL0 is a TCP server on ``5760 + 10 * N`` and, by
   default (``tcp:0:wait``), the simulation does not even start until a client connects to it.
   :meth:`ArduPlaneSITL.start` connects there with pymavlink, waits for the first HEARTBEAT of an
   ArduPilot fixed-wing, and closes that probe; SITL keeps running and accepts the next client on
@@ -26,8 +26,10 @@ a fresh temporary folder removed by :meth:`~ArduPlaneSITL.stop`; its stdout/stde
 
 from __future__ import annotations
 
+import logging
 import math
 import os
+import random
 import shutil
 import signal
 import socket
@@ -43,11 +45,14 @@ from ..geo import check_lat_lon
 from ..mission.items import MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_INVALID, MAV_TYPE_FIXED_WING
 
 PathLike = Union[str, os.PathLike]
+log = logging.getLogger(__name__)
 
 #: Environment variable naming the arduplane binary.
 ENV_BINARY = "ARDUPLANE"
 #: SITL's first serial port (MAVLink, TCP server) for instance 0; instance N adds 10 * N.
 BASE_PORT = 5760
+#: The largest instance: ArduPlane stores ``-I`` in 8 bits.
+MAX_INSTANCE = 255
 #: ArduPilot's default SITL home (CMAC, Canberra): lat, lon, alt AMSL (m), heading (deg).
 DEFAULT_HOME = (-35.363262, 149.165237, 584.0, 353.0)
 #: The plane model's defaults inside an ArduPilot source tree.
@@ -124,6 +129,20 @@ def _tree_of_binary(binary: Path) -> Optional[Path]:
     return None
 
 
+def model_params_beside(binary: Path, model: str = "plane") -> Optional[Path]:
+    """The model's defaults shipped beside a lone binary (``<model>.parm`` or ``models/<model>.parm``
+    in its folder), or inside the ArduPilot tree it sits in; None when there is none."""
+    for candidate in (binary.parent / f"{model}.parm", binary.parent / "models" / f"{model}.parm"):
+        if candidate.is_file():
+            return candidate.resolve()
+    tree = _tree_of_binary(binary)
+    if tree is not None:
+        path = tree / TREE_MODEL_PARAMS.with_name(f"{model}.parm")
+        if path.is_file():
+            return path.resolve()
+    return None
+
+
 def _check_home(home: Sequence[float]) -> tuple[float, float, float, float]:
     try:
         lat, lon, alt, hdg = (float(v) for v in home)
@@ -143,6 +162,31 @@ def _port_open(port: int, timeout_s: float = 0.2) -> bool:
         return False
 
 
+def _port_bindable(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def free_instance(lo: int = 1, hi: int = MAX_INSTANCE, *, rng: Optional[random.Random] = None) -> int:
+    """A SITL instance in ``lo..hi`` whose MAVLink ports (5760, 5762, 5763 + 10 N) are free now.
+
+    Random, so that parallel test workers rarely pick the same one; the caller still gets a clear
+    error from :meth:`ArduPlaneSITL.start` if another process takes the ports meanwhile."""
+    if not 0 <= lo <= hi <= MAX_INSTANCE:
+        raise InputError(f"instance range must lie in 0..{MAX_INSTANCE}, got {lo}..{hi}")
+    rng = rng or random.Random()
+    candidates = list(range(lo, hi + 1))
+    rng.shuffle(candidates)
+    for n in candidates:
+        if all(_port_bindable(BASE_PORT + 10 * n + k) for k in (0, 2, 3)):
+            return n
+    raise OperationError(f"no free ArduPlane SITL instance in {lo}..{hi} (ports 5760 + 10 N are all taken)")
+
+
 def _close_quietly(conn) -> None:
     try:
         conn.close()
@@ -156,7 +200,8 @@ class ArduPlaneSITL:
     - ``binary``: path or name of ``arduplane``; default ``$ARDUPLANE``, then PATH.
     - ``home``: (lat deg, lon deg, alt m AMSL, heading deg).
     - ``speedup``: simulation speed relative to wall clock (> 0).
-    - ``instance``: SITL instance N (ports + 10 * N); MAVLink on tcp:127.0.0.1:5760+10N.
+    - ``instance``: SITL instance N in 0..255 (ports + 10 * N); MAVLink on tcp:127.0.0.1:5760+10N.
+      :func:`free_instance` picks one whose ports are free.
     - ``params_file``: loiterpath's defaults (default: the project's ``sitl/plane.parm``); None
       for none.
     - ``ardupilot_tree``: an ArduPilot checkout whose ``Tools/autotest/models/plane.parm`` is loaded
@@ -182,6 +227,7 @@ class ArduPlaneSITL:
                  model: str = "plane",
                  extra_args: Sequence[str] = ()) -> None:
         self.binary = check_binary(binary)
+        self.model = str(model)
         self.home = _check_home(home)
         try:
             self.speedup = float(speedup)
@@ -189,20 +235,26 @@ class ArduPlaneSITL:
             raise InputError(f"speedup must be a number, got {speedup!r}") from exc
         if not (math.isfinite(self.speedup) and self.speedup > 0):
             raise InputError(f"speedup must be > 0, got {speedup!r}")
-        if isinstance(instance, bool) or not isinstance(instance, int) or instance < 0:
-            raise InputError(f"instance must be an integer >= 0, got {instance!r}")
-        if BASE_PORT + 10 * instance + 9 > 65535:
-            raise InputError(f"instance {instance} is too large (ports above 65535)")
+        if isinstance(instance, bool) or not isinstance(instance, int) or not 0 <= instance <= MAX_INSTANCE:
+            # ArduPlane keeps -I in 8 bits: -I 2839 would serve SERIAL0 on 5760 + 10 * (2839 % 256)
+            raise InputError(f"instance must be an integer in 0..{MAX_INSTANCE} (ArduPlane takes -I modulo 256), "
+                             f"got {instance!r}")
         self.instance = instance
-        self.model = str(model)
         self.wipe = bool(wipe)
         self.extra_args = tuple(str(a) for a in extra_args)
 
         files: list[Path] = []
-        if ardupilot_tree is not False:
-            tree = Path(ardupilot_tree) if ardupilot_tree not in (None, True) else _tree_of_binary(self.binary)
-            if tree is not None:
-                files.append(tree_model_params(tree))
+        if ardupilot_tree not in (None, True, False):
+            files.append(tree_model_params(ardupilot_tree))
+        elif ardupilot_tree is not False:
+            found_model = model_params_beside(self.binary, self.model)
+            if found_model is not None:
+                files.append(found_model)
+            else:
+                # sitl/plane.parm alone still arms, but the model's own tuning (rate loops, TECS) is
+                # missing, so flights differ from the measured figures
+                log.warning("no %s.parm model defaults beside %s or in an ArduPilot tree around it; "
+                            "flying with loiterpath's sitl/plane.parm only", self.model, self.binary)
         if params_file == "default":
             found = default_params_file()
             if found is None:

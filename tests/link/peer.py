@@ -46,6 +46,7 @@ class PeerConfig:
     rerequest_s: float = 1.0
     upload_timeout_s: float = 8.0
     capacity: int = 650
+    not_ready_s: float = 0.0                # capacity 0 for this long after start (ArduPilot at boot)
     corrupt: Optional[tuple] = None         # (seq, field, delta): alter a stored item after upload
     answer_stray_items: bool = False        # MISSION_ACK(ERROR) for an item outside an upload (ArduPilot)
     refuse_download: Optional[int] = None   # MISSION_ACK code sent instead of MISSION_COUNT, every time
@@ -83,6 +84,7 @@ class Peer(threading.Thread):
                 raise TypeError(f"unknown peer option {k}")
             setattr(cfg, k, v)
         self.cfg = cfg
+        self.started_at = time.monotonic()
         self.ardupilot = cfg.autopilot == "ardupilot"
         self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=cfg.system,
                                                source_component=cfg.component)
@@ -268,9 +270,10 @@ class Peer(threading.Thread):
             return
         n = int(m.count)
         real = n - 1 if self.ardupilot else n
-        if real > cfg.capacity:
+        capacity = 0 if time.monotonic() - self.started_at < cfg.not_ready_s else cfg.capacity
+        if real > capacity:
+            self._text(f"Only {capacity} items are supported")
             self._ack(4)
-            self._text(f"Only {cfg.capacity} items are supported")
             return
         self._repeated = set()
         self.upload_count = n

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import hashlib
 
+import time
+
 import pytest
 from link_support import HOME, make_mission
 
@@ -111,8 +113,29 @@ def test_error_ack_in_reply_to_count_not_partial(linked):
 
 def test_no_space(linked):
     peer, link = linked(capacity=10)
-    with pytest.raises(Rejected, match="MAV_MISSION_NO_SPACE"):
+    t0 = time.monotonic()
+    with pytest.raises(Rejected, match="MAV_MISSION_NO_SPACE") as ei:
         upload(link, make_mission(30), **FAST)
+    # a real capacity is final at once, and named
+    assert "at most 10 items" in str(ei.value)
+    assert time.monotonic() - t0 < 2.0
+    assert not ei.value.mission_may_be_partial
+
+
+def test_storage_not_ready_after_boot_is_waited_out(linked):
+    """Reproduction (issue 13): ArduPlane answers MISSION_COUNT with NO_SPACE ("Only 0 items are
+    supported") for about a second after its first HEARTBEAT; that is "not yet", not a refusal."""
+    peer, link = linked(not_ready_s=1.0)
+    res = upload(link, make_mission(4), **FAST)
+    assert res.verified
+    assert any("not ready" in n for n in res.notes)
+
+
+def test_storage_that_never_gets_ready_fails_with_the_reason(linked):
+    peer, link = linked(not_ready_s=60.0)
+    with pytest.raises(Rejected, match="never became ready") as ei:
+        upload(link, make_mission(4), not_ready_s=0.8, **FAST)
+    assert ei.value.code_name == "MAV_MISSION_NO_SPACE"
 
 
 def test_peer_stops_answering_times_out(linked):

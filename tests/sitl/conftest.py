@@ -7,8 +7,6 @@ instance, or a skip that says why (no binary: set ARDUPLANE=/path/to/arduplane).
 from __future__ import annotations
 
 import os
-import random
-import socket
 import stat
 import sys
 from pathlib import Path
@@ -18,23 +16,11 @@ import pytest
 FAKE_SOURCE = Path(__file__).with_name("fake_arduplane.py")
 
 
-def _port_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
+def free_instance() -> int:
+    """A SITL instance (0..255: ArduPlane keeps -I in 8 bits) whose ports are free right now."""
+    from loiterpath.sim.arduplane import free_instance as pick
 
-
-def free_instance(lo: int = 50, hi: int = 5000) -> int:
-    """A SITL instance number whose ports 5760+10N .. +9 are free right now."""
-    rng = random.Random()
-    for _ in range(200):
-        n = rng.randrange(lo, hi)
-        if all(_port_free(5760 + 10 * n + k) for k in (0, 2, 3)):
-            return n
-    raise RuntimeError("no free SITL instance found")
+    return pick()
 
 
 @pytest.fixture
@@ -76,10 +62,20 @@ def arduplane_sitl(arduplane_binary, sitl_instance):
     yields the :class:`~loiterpath.sim.arduplane.ArduPlaneSITL`; stopped afterwards."""
     from loiterpath.sim.arduplane import ArduPlaneSITL
 
+    from loiterpath.errors import OperationError
+
     speedup = float(os.environ.get("ARDUPLANE_SPEEDUP", "10"))
-    sitl = ArduPlaneSITL(binary=arduplane_binary, instance=sitl_instance, speedup=speedup,
-                         ardupilot_tree=os.environ.get("ARDUPILOT_TREE") or None)
-    sitl.start(timeout_s=float(os.environ.get("ARDUPLANE_START_TIMEOUT", "120")))
+    instance = sitl_instance
+    for attempt in range(3):
+        sitl = ArduPlaneSITL(binary=arduplane_binary, instance=instance, speedup=speedup,
+                             ardupilot_tree=os.environ.get("ARDUPILOT_TREE") or None)
+        try:
+            sitl.start(timeout_s=float(os.environ.get("ARDUPLANE_START_TIMEOUT", "120")))
+            break
+        except OperationError as exc:  # another xdist worker took the same instance meanwhile
+            if "already in use" not in str(exc) or attempt == 2:
+                raise
+            instance = free_instance()
     try:
         yield sitl
     finally:

@@ -179,7 +179,8 @@ def test_ardupilot_tree_defaults_first(fake_arduplane, tmp_path):
     ({"home": (1.0, 2.0)}, "home must be"),
     ({"speedup": 0}, "speedup"),
     ({"instance": -1}, "instance"),
-    ({"instance": 9000}, "too large"),
+    ({"instance": 9000}, "0..255"),
+    ({"instance": 256}, "modulo 256"),
     ({"params_file": "/no/such.parm"}, "does not exist"),
     ({"workdir": "/no/such/folder"}, "does not exist"),
 ])
