@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from typing import Optional, Sequence
 
@@ -19,7 +20,18 @@ from ..errors import InputError, OperationError
 COMMANDS = ("demo", "solve", "plan", "upload", "download", "fly", "sim", "check", "calibrate")
 
 
+#: What argparse must read as a value, not an option: anything starting "-digit" or "-.digit", so
+#: "-35.36,149.16,584" and "-1e3,-2" are values (argparse's own rule takes only a plain "-35.36").
+NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+
+
 class _Parser(argparse.ArgumentParser):
+    """Every loiterpath parser (the sub-commands' too): one-line errors, negative coordinates as values."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_VALUE  # no option name starts with a digit
+
     def error(self, message: str):  # one clear line, exit 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 

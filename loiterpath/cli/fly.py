@@ -18,11 +18,11 @@ def register(subparsers) -> None:
                     "(measured link latency), plan the shortest flyable path to the loiter circle, upload "
                     "and verify it, switch to AUTO, follow until the loiter is captured, record the track "
                     "and check it.",
-        epilog="example: loiterpath fly --connect udpin:127.0.0.1:14550 --sensor=-35.35,149.17 "
+        epilog="example: loiterpath fly --connect udpin:127.0.0.1:14550 --sensor -35.35,149.17 "
                "--radius 120 --alt 100 --direction cw --turns 2 --out flight1")
     add_link_arguments(p)
     p.add_argument("--sensor", required=True, metavar="LAT,LON",
-                   help="sensor position (degrees); write --sensor=LAT,LON when LAT is negative")
+                   help="sensor position (degrees; negative values are fine)")
     p.add_argument("--radius", required=True, type=float, metavar="M", help="loiter circle radius to fly (m)")
     p.add_argument("--alt", required=True, type=float, metavar="M", help="loiter altitude above home (m)")
     p.add_argument("--direction", choices=("cw", "ccw", "either"), default="either",

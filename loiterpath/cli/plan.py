@@ -46,8 +46,6 @@ def register(subparsers) -> None:
         description="Plan the shortest flyable (Dubins) route from the aircraft to a loiter over a "
                     "ground sensor and write it as mission/route files (format from each suffix).",
         epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
-    # let "-35.3,149.1" be a value, not an option (argparse only knows plain negative numbers)
-    p._negative_number_matcher = re.compile(r"^-\.?\d")
     a = p.add_argument_group("aircraft")
     a.add_argument("--from", dest="start", metavar="LAT,LON,ALT", type=_latlonalt, required=True,
                    help="aircraft position (deg) and altitude (m above home)")

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 
 from ..errors import InputError
 
@@ -30,8 +29,6 @@ def register(subparsers) -> None:
         description="Compute the shortest Dubins path from a start pose to a circle, arriving "
                     "tangent to it, and print its word, length, segments and end pose.",
         epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
-    # let "-500,20" be a value, not an option
-    p._negative_number_matcher = re.compile(r"^-\.?\d")
     p.add_argument("--start", required=True, metavar="X,Y", help="start position (m, x east, y north)")
     p.add_argument("--heading", required=True, metavar="DEG", help="start compass heading (deg)")
     p.add_argument("--center", required=True, metavar="X,Y", help="circle centre (m)")
