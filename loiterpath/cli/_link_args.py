@@ -14,14 +14,15 @@ SIGNING_ENV = "LOITERPATH_SIGNING_KEY"
 
 def add_link_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--connect", required=True, metavar="URL",
-                   help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a "
-                        "serial device")
+                   help="udpin:HOST:PORT (listen), udpout:HOST:PORT (send to), tcp:HOST:PORT, tcpin:HOST:PORT, "
+                        "or a serial device such as /dev/ttyUSB0 or COM3 (with --baud, or DEVICE,BAUD)")
     p.add_argument("--timeout", type=float, default=10.0, metavar="S",
                    help="seconds to wait for the vehicle's heartbeat (default 10)")
     p.add_argument("--signing-key", metavar="K", default=None,
                    help=f"MAVLink 2 signing key: 64 hex characters or a passphrase (SHA-256, as MAVProxy); "
                         f"default ${SIGNING_ENV} if set. Never printed")
-    p.add_argument("--baud", type=int, default=115200, help="serial baud rate (default 115200)")
+    p.add_argument("--baud", type=int, default=115200,
+                   help="serial baud rate (default 115200; telemetry radios usually 57600)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -33,10 +34,17 @@ def signing_key(args) -> Optional[str]:
 def open_link(args, progress=None):
     from ..link import connect
 
-    if not (args.timeout > 0):
+    if not (args.timeout > 0):  # (also NaN)
         raise InputError(f"--timeout must be > 0 s, got {args.timeout:g}")
-    return connect(args.connect, timeout_s=args.timeout, signing_key=signing_key(args), baud=args.baud,
-                   progress=progress)
+    if args.baud <= 0:
+        raise InputError(f"--baud must be a positive whole number, got {args.baud}")
+    try:
+        return connect(args.connect, timeout_s=args.timeout, signing_key=signing_key(args), baud=args.baud,
+                       progress=progress)
+    except InputError as exc:
+        if str(exc).startswith(args.connect.split(",")[0]):
+            raise InputError(f"--connect {exc}") from None
+        raise
 
 
 @contextmanager

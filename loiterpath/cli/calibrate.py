@@ -69,10 +69,10 @@ def run(args) -> int:
     from .check import load_plan
 
     plan = load_plan(args.plan) if args.plan else None
-    if not args.track and not args.connect:
+    if not args.track and args.connect is None:
         raise InputError("give --track FILE (one or more) or --connect URL")
     logs = [read_log(p) for p in (args.track or [])]
-    if args.connect:
+    if args.connect is not None:
         logs.append(_record(args))
     log_targets = [t for log in logs for t in targets_from_log(log)]
     if args.commanded:

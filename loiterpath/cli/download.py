@@ -18,13 +18,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..errors import InputError
-    from ..files import check_output_path, format_of, write
+    from ..files import check_mission_output_path, write
     from ..link import download
 
-    check_output_path(args.output)
-    if format_of(args.output) not in ("waypoints", "qgc-plan"):
-        raise InputError(f"{args.output}: a downloaded mission is written as .waypoints or .plan")
+    check_mission_output_path(args.output)  # .waypoints or .plan, in a writable folder
     bar = TerminalProgress(quiet=args.quiet)
     with vehicle_session(args, bar, mission_touched=False) as link:
         mission = download(link, progress=bar)

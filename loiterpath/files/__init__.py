@@ -40,7 +40,7 @@ SUFFIXES: tuple[str, ...] = tuple(FORMATS)
 MISSION_SUFFIXES: tuple[str, ...] = (".waypoints", ".plan", ".json")
 
 __all__ = [
-    "FORMATS", "SUFFIXES", "MISSION_SUFFIXES", "format_of", "check_output_path", "write",
+    "FORMATS", "SUFFIXES", "MISSION_SUFFIXES", "format_of", "check_output_path", "check_mission_output_path", "write",
     "read_mission", "read_plan",
 ]
 
@@ -52,6 +52,26 @@ def format_of(path: Union[str, os.PathLike]) -> str:
         shown = suffix or "no suffix"
         raise InputError(f"{path}: unknown output format ({shown}); use one of {', '.join(SUFFIXES)}")
     return FORMATS[suffix]
+
+
+def _mission_format(path: Union[str, os.PathLike], verb: str) -> str:
+    """The format of a mission file to ``verb`` ("read"/"write"), or InputError listing the suffixes."""
+    suffix = Path(path).suffix.lower()
+    allowed = MISSION_SUFFIXES if verb == "read" else MISSION_SUFFIXES[:2]
+    if suffix in allowed:
+        return FORMATS[suffix]
+    use = f"use {', '.join(allowed)}" if verb == "read" else "a mission is written as .waypoints or .plan"
+    if suffix not in FORMATS:
+        raise InputError(f"{path}: unknown mission file format ({suffix or 'no suffix'}); {use}")
+    if verb == "read":
+        raise InputError(f"{path}: a {FORMATS[suffix]} file holds no mission to read; {use}")
+    raise InputError(f"{path}: a {FORMATS[suffix]} file needs a plan, not only a mission; {use}")
+
+
+def check_mission_output_path(path: Union[str, os.PathLike]) -> Path:
+    """:func:`check_output_path` for a bare Mission (a download): only ``.waypoints`` or ``.plan``."""
+    _mission_format(path, "write")
+    return check_output_path(path)
 
 
 def check_output_path(path: Union[str, os.PathLike]) -> Path:
@@ -112,7 +132,7 @@ def read_mission(path: Union[str, os.PathLike], autopilot: Optional[str] = None)
     home item (ArduPilot, the default) or dropped (PX4); for ``.plan`` it overrides firmwareType;
     for ``.json`` it must match the plan's mission when given.
     """
-    fmt = format_of(path)
+    fmt = _mission_format(path, "read")
     if fmt == "waypoints":
         return wpl.read_waypoints(path, autopilot=autopilot or "ardupilot")
     if fmt == "qgc-plan":
@@ -122,13 +142,13 @@ def read_mission(path: Union[str, os.PathLike], autopilot: Optional[str] = None)
         if autopilot is not None and autopilot != mission.autopilot:
             raise InputError(f"{path}: the plan's mission is for {mission.autopilot}, not {autopilot}")
         return mission
-    raise InputError(f"{path}: a {fmt} file holds no mission to read; use "
-                     f"{', '.join(MISSION_SUFFIXES)}")
+    raise AssertionError(fmt)  # pragma: no cover  (_mission_format allows only these)
 
 
 def read_plan(path: Union[str, os.PathLike]) -> Plan:
     """Read a Plan from its ``.json`` file."""
-    fmt = format_of(path)
-    if fmt != "plan-json":
-        raise InputError(f"{path}: a plan is read from its .json file, not a {fmt} file")
+    suffix = Path(path).suffix.lower()
+    if suffix != ".json":
+        shown = f"a {FORMATS[suffix]} file" if suffix in FORMATS else f"unknown format ({suffix or 'no suffix'})"
+        raise InputError(f"{path}: a plan is read from its .json file, not {shown}")
     return plan_json.read_plan_json(path)

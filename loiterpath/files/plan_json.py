@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..atomic import write_text_atomic
 from ..errors import InputError
+from ..mission.items import check_items
 from ..mission.plan import Plan
 from ._text import read_text
 
@@ -41,9 +42,13 @@ def loads(text: str, source: str = "plan") -> Plan:
     for it in _mission_params(d):
         it["params"] = [math.nan if v is None else v for v in it["params"]]
     try:
-        return Plan.from_dict(d)
+        plan = Plan.from_dict(d)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
     except (ValueError, TypeError, KeyError, AttributeError) as exc:
         raise InputError(f"{source}: {exc}") from exc
+    check_items(plan.mission, f"{source}: mission")
+    return plan
 
 
 def write_plan_json(plan: Plan, path: str | os.PathLike) -> Path:

@@ -44,6 +44,7 @@ from ..mission.items import (
     NON_INT_FRAME,
     Mission,
     MissionItem,
+    item_problem,
 )
 from ._text import read_text
 
@@ -129,12 +130,36 @@ def write_qgc_plan(mission: Mission, path: str | os.PathLike,
     return write_text_atomic(path, dumps(mission, home, **speeds))
 
 
+#: MissionItem field -> where it is in a SimpleItem (params 5-7 are the position).
+_ITEM_KEYS = {
+    "command": "command", "frame": "frame", "param1": "params[0]", "param2": "params[1]",
+    "param3": "params[2]", "param4": "params[3]", "lat_deg": "params[4] (latitude)",
+    "lon_deg": "params[5] (longitude)", "alt_m": "params[6] (altitude)", "autocontinue": "autoContinue",
+}
+_HOME_KEYS = {"lat_deg": "plannedHomePosition[0] (latitude)", "lon_deg": "plannedHomePosition[1] (longitude)",
+              "alt_m": "plannedHomePosition[2] (altitude)"}
+
+
 def _float(v: Any, where: str) -> float:
     if v is None:
         return math.nan
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{where}: expected a number or null, got {v!r}")
+        raise InputError(f"{where}: got {v!r}, expected a number or null")
     return float(v)
+
+
+def _whole(v: Any, where: str, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() or not 0 <= v <= hi:
+        raise InputError(f"{where}: got {v!r}, must be a whole number 0..{hi}")
+    return int(v)
+
+
+def _checked(item: MissionItem, where: str, keys: dict) -> MissionItem:
+    bad = item_problem(item)
+    if bad is not None:
+        raise InputError(f"{where}.{keys.get(bad[0], bad[0])}: {bad[1]}" if where.endswith("]")
+                         else f"{where}: {keys.get(bad[0], bad[0])}: {bad[1]}")
+    return item
 
 
 def from_dict(doc: Any, source: str = "plan", autopilot: Optional[str] = None) -> Mission:
@@ -174,25 +199,28 @@ def from_dict(doc: Any, source: str = "plan", autopilot: Optional[str] = None) -
                 raise InputError(f"{where}: missing \"{key}\"")
         params = it["params"]
         if not isinstance(params, list) or len(params) != 7:
-            raise InputError(f"{where}: params must be a list of 7 numbers")
-        p = [_float(v, f"{where}.params[{k}]") for k, v in enumerate(params)]
-        try:
-            command, frame = int(it["command"]), int(it["frame"])
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"{where}: command and frame must be integers") from exc
-        items.append(MissionItem(
+            raise InputError(f"{where}.params: must be a list of 7 numbers (or nulls), got {params!r}")
+        keys = ("param1", "param2", "param3", "param4", "lat_deg", "lon_deg", "alt_m")
+        p = [_float(v, f"{where}.{_ITEM_KEYS[k]}") for k, v in zip(keys, params)]
+        command = _whole(it["command"], f"{where}.command", 65535)
+        frame = _whole(it["frame"], f"{where}.frame", 255)
+        auto = it.get("autoContinue", True)
+        if not isinstance(auto, bool):
+            raise InputError(f"{where}.autoContinue: got {auto!r}, must be true or false")
+        items.append(_checked(MissionItem(
             command=command, frame=_FROM_QGC_FRAME.get(frame, frame),
             param1=p[0], param2=p[1], param3=p[2], param4=p[3],
             lat_deg=p[4], lon_deg=p[5], alt_m=p[6],
-            autocontinue=bool(it.get("autoContinue", True)), current=False,
-        ))
+            autocontinue=auto, current=False,
+        ), where, _ITEM_KEYS))
     if autopilot == "ardupilot":
         hp = m.get("plannedHomePosition", [0.0, 0.0, 0.0])
         if not isinstance(hp, list) or len(hp) != 3:
-            raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
-        h = [_float(v, f"{source}: plannedHomePosition") for v in hp]
-        items.insert(0, MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL,
-                                    lat_deg=h[0], lon_deg=h[1], alt_m=h[2], current=True))
+            raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt], got {hp!r}")
+        h = [_float(v, f"{source}: {key}") for v, key in zip(hp, _HOME_KEYS.values())]
+        items.insert(0, _checked(MissionItem(command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL,
+                                             lat_deg=h[0], lon_deg=h[1], alt_m=h[2], current=True),
+                                 source, _HOME_KEYS))
     return Mission(items=tuple(items), autopilot=autopilot)
 
 

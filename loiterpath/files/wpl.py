@@ -29,12 +29,21 @@ from pymavlink import mavutil, mavwp
 
 from ..atomic import write_text_atomic
 from ..errors import InputError
-from ..mission.items import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, Mission, MissionItem
+from ..mission.items import FIELD_NAMES, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, Mission, MissionItem, item_problem
+from ._text import read_text
 
 #: Largest |written - read| for any real field (lat/lon in degrees, alt in metres, params): %f.
 TOLERANCE = 5e-7
 
 HEADER = "QGC WPL 110"
+
+#: The 12 tab-separated columns of a QGC WPL 110 line: (name, kind); kind "int" (whole number,
+#: with its range) or "real".
+COLUMNS = (
+    ("seq", (0, 65535)), ("current", (0, 1)), ("frame", (0, 255)), ("command", (0, 65535)),
+    ("param1", None), ("param2", None), ("param3", None), ("param4", None),
+    ("latitude", None), ("longitude", None), ("altitude", None), ("autocontinue", (0, 1)),
+)
 
 
 def within_tolerance(a: float, b: float) -> bool:
@@ -117,14 +126,40 @@ def write_waypoints(mission: Mission, path: str | os.PathLike,
     return write_text_atomic(path, dumps(mission, home))
 
 
+def _check_lines(text: str, path) -> list[int]:
+    """Check every item line of a QGC WPL 110 text column by column (MAVWPLoader's own errors do
+    not say where); returns the item lines' numbers (1-based, the header is line 1)."""
+    lines = []
+    for n, line in enumerate(text.splitlines()[1:], start=2):
+        if line.startswith("#") or not line.strip():
+            continue
+        fields = line.split()
+        if len(fields) != len(COLUMNS):
+            raise InputError(f"{path}: line {n}: {len(fields)} fields, a QGC WPL 110 item has {len(COLUMNS)} "
+                             "(seq current frame command p1 p2 p3 p4 lat lon alt autocontinue)")
+        for text_value, (name, whole) in zip(fields, COLUMNS):
+            try:
+                v = int(text_value) if whole else float(text_value)
+            except ValueError:
+                want = f"a whole number {whole[0]}..{whole[1]}" if whole else "a number"
+                raise InputError(f"{path}: line {n} ({name}): got {text_value!r}, must be {want}") from None
+            if whole and not whole[0] <= v <= whole[1]:
+                raise InputError(f"{path}: line {n} ({name}): got {v}, must be a whole number {whole[0]}..{whole[1]}")
+        lines.append(n)
+    return lines
+
+
 def read_waypoints(path: str | os.PathLike, autopilot: str = "ardupilot") -> Mission:
     """Read a QGC WPL file (110 or 100) through MAVWPLoader into a :class:`Mission`.
 
     ``autopilot="px4"`` drops line 0 (home). Raises :class:`InputError` naming the file when it
-    cannot be read or is not a waypoint file.
+    cannot be read or is not a waypoint file, and the line and column of an item no vehicle could
+    be sent (see :func:`loiterpath.mission.items.item_problem`).
     """
     if autopilot not in ("ardupilot", "px4"):
         raise InputError(f"autopilot must be 'ardupilot' or 'px4', got {autopilot!r}")
+    text = read_text(path)
+    item_lines = _check_lines(text, path) if text.split("\n", 1)[0].strip() == HEADER else None
     loader = mavwp.MAVWPLoader()
     try:
         with _mavwp_protocol_consistent():
@@ -143,6 +178,10 @@ def read_waypoints(path: str | os.PathLike, autopilot: str = "ardupilot") -> Mis
             lat_deg=float(w.x), lon_deg=float(w.y), alt_m=float(w.z),
             autocontinue=bool(w.autocontinue), current=bool(w.current),
         ))
+        bad = item_problem(items[-1])
+        if bad is not None:
+            where = f"line {item_lines[i]}" if item_lines and i < len(item_lines) else f"item {i}"
+            raise InputError(f"{path}: {where} ({FIELD_NAMES[bad[0]]}): {bad[1]}")
     if autopilot == "px4" and items:
         items = items[1:]
     return Mission(items=tuple(items), autopilot=autopilot)

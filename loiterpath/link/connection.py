@@ -16,10 +16,14 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import errno
 import hashlib
 import io
 import logging
+import os
 import re
+import socket
+import stat
 import time
 from dataclasses import dataclass
 from typing import Callable, Deque, Iterable, Optional
@@ -42,6 +46,12 @@ _NOT_VEHICLE_TYPES = frozenset({
     mavlink2.MAV_TYPE_CAMERA, mavlink2.MAV_TYPE_FLARM,
 })
 _HEX_KEY = re.compile(r"^[0-9a-fA-F]{64}$")
+#: Network connection kinds (pymavlink's prefixes) -> whether they listen (port 0 = any free port).
+NETWORK_KINDS = {"udpin": True, "udp": True, "udpout": False, "tcp": False, "tcpin": True}
+CONNECTION_FORMS = ("udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device "
+                    "(/dev/ttyUSB0, /dev/ttyACM0, COM3; optionally DEVICE,BAUD)")
+_WINDOWS_PORT = re.compile(r"^(\\\\\.\\)?COM\d+$", re.IGNORECASE)
+_KIND = re.compile(r"^([A-Za-z][A-Za-z0-9+.-]*):")
 
 Listener = Callable[[object], None]
 
@@ -70,6 +80,116 @@ def is_vehicle_heartbeat(msg) -> bool:
     if msg.get_srcComponent() == mavlink2.MAV_COMP_ID_GIMBAL:
         return False
     return msg.type not in _NOT_VEHICLE_TYPES and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
+
+
+@dataclass(frozen=True)
+class ConnectionSpec:
+    """A checked connection string: ``kind`` is one of :data:`NETWORK_KINDS` or ``"serial"``;
+    ``host``/``port`` for a network link, ``device``/``baud`` for a serial one (``baud`` None: the
+    caller's)."""
+
+    kind: str
+    host: str = ""
+    port: int = 0
+    device: str = ""
+    baud: Optional[int] = None
+
+    @property
+    def url(self) -> str:
+        """The string pymavlink opens for a network link."""
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_connection(url: str) -> ConnectionSpec:
+    """Check a connection string without opening it; :class:`InputError` saying what is wrong.
+
+    Network: ``udpin:``/``udp:``/``tcpin:`` HOST:PORT listen (port 0..65535, 0 = a free one; an
+    empty HOST = every interface), ``udpout:``/``tcp:`` HOST:PORT send to or connect (port
+    1..65535); HOST must resolve. Anything else that looks like a path (``/dev/ttyUSB0``, ``./pty``,
+    ``COM3``) is a serial device, optionally ``DEVICE,BAUD`` as MAVProxy writes it.
+    """
+    if not isinstance(url, str) or not url.strip():
+        raise InputError("connection string is empty (e.g. udpin:127.0.0.1:14550 or tcp:127.0.0.1:5760)")
+    if url.startswith(("/", ".", "\\")) or _WINDOWS_PORT.match(url.split(",")[0]):
+        return _serial_spec(url)
+    m = _KIND.match(url)
+    if re.fullmatch(r"[\w.-]+:\d+", url) and (m is None or m.group(1) not in NETWORK_KINDS):
+        raise InputError(_say_kind(url))
+    if m is None:
+        raise InputError(f"{url}: not a connection string; use {CONNECTION_FORMS}")
+    kind = m.group(1)
+    rest = url[m.end():]
+    if kind not in NETWORK_KINDS:
+        if kind.lower() in NETWORK_KINDS:
+            raise InputError(f"{url}: connection kinds are lower case ({kind.lower()}:...)")
+        if re.fullmatch(r"\d+", rest):
+            raise InputError(_say_kind(url))
+        raise InputError(f"{url}: unknown connection kind {kind!r}; use {CONNECTION_FORMS}")
+    listens = NETWORK_KINDS[kind]
+    host, sep, port_text = rest.rpartition(":")
+    if not sep:
+        raise InputError(f"{url}: no port; write {kind}:HOST:PORT, e.g. {kind}:127.0.0.1:14550")
+    if ":" in host or host.startswith("["):
+        raise InputError(f"{url}: IPv6 addresses are not supported; use an IPv4 address or a host name")
+    low = 0 if listens else 1
+    if not re.fullmatch(r"\d{1,5}", port_text):
+        raise InputError(f"{url}: port {port_text!r} is not a number {low}..65535")
+    port = int(port_text)
+    if not low <= port <= 65535:
+        raise InputError(f"{url}: port {port} out of range {low}..65535")
+    if not host and not listens:
+        raise InputError(f"{url}: no host; write {kind}:HOST:PORT, e.g. {kind}:127.0.0.1:{port}")
+    if host:
+        try:
+            socket.getaddrinfo(host, port, socket.AF_INET)
+        except (socket.gaierror, UnicodeError) as exc:
+            raise InputError(f"{url}: cannot resolve host {host!r} ({getattr(exc, 'strerror', None) or exc})") from None
+    return ConnectionSpec(kind, host=host, port=port)
+
+
+def _say_kind(url: str) -> str:
+    return f"{url}: say which way: udpin:{url} listens, udpout:{url} sends to it, tcp:{url} connects"
+
+
+def _serial_spec(url: str) -> ConnectionSpec:
+    device, baud = url, None
+    if "," in url and not os.path.exists(url):
+        device, _, baud_text = url.rpartition(",")
+        if not re.fullmatch(r"\d{1,9}", baud_text.strip()) or int(baud_text) <= 0:
+            raise InputError(f"{url}: baud rate {baud_text!r} after the comma is not a positive whole number")
+        baud = int(baud_text)
+    if not _WINDOWS_PORT.match(device):
+        try:
+            mode = os.stat(device).st_mode
+        except FileNotFoundError:
+            raise InputError(f"{device}: no such serial device (is the radio or autopilot plugged in? "
+                             "e.g. /dev/ttyUSB0, /dev/ttyACM0)") from None
+        except OSError as exc:
+            raise InputError(f"{device}: cannot use it as a serial device ({exc.strerror or exc})") from None
+        if not stat.S_ISCHR(mode):
+            what = "a folder" if stat.S_ISDIR(mode) else "a file"
+            raise InputError(f"{device}: is {what}, not a serial device (e.g. /dev/ttyUSB0)")
+    return ConnectionSpec("serial", device=device, baud=baud)
+
+
+def _open_serial(spec: ConnectionSpec, baud: int, source_system: int, source_component: int):
+    """pymavlink's serial connection on ``spec.device`` (opened directly: ``mavlink_connection``
+    would take a device path with a colon for a UDP address)."""
+    try:
+        import serial  # noqa: F401  (pyserial; a runtime dependency)
+    except ImportError as exc:
+        raise ConnectionFailed(f"cannot open {spec.device}: serial links need pyserial "
+                               "(pip install pyserial)") from exc
+    try:
+        return mavutil.mavserial(spec.device, baud=spec.baud or baud, source_system=source_system,
+                                 source_component=source_component, autoreconnect=False)
+    except Exception as exc:  # serial.SerialException (an OSError subclass with errno) and others
+        code = getattr(exc, "errno", None)
+        if code == errno.ENOENT:
+            raise InputError(f"{spec.device}: no such serial device") from None
+        hint = {errno.EACCES: " (permission denied: on Linux, join the dialout group)",
+                errno.EBUSY: " (in use by another program)"}.get(code, "")
+        raise ConnectionFailed(f"cannot open serial device {spec.device}{hint}: {exc}") from exc
 
 
 @dataclass(frozen=True)
@@ -286,22 +406,37 @@ def open_connection(url: str, *, source_system: int = 255, source_component: int
                     baud: int = 115200, connect_timeout_s: float = 3.0):
     """Open a pymavlink connection (MAVLink 2 forced) without waiting for anything.
 
-    A ``tcp:`` connection is tried about every 0.5 s for ``connect_timeout_s``. pymavlink's own
-    console output while opening is captured and logged (library code does not print).
+    The string is checked first (:func:`parse_connection`: :class:`InputError` for a malformed one,
+    a missing serial device or a listening address that is not this machine's); ``baud`` applies
+    to a serial device. A ``tcp:`` connection is tried about every 0.5 s for ``connect_timeout_s``.
+    pymavlink's own console output while opening is captured and logged (library code does not print).
     """
-    if not isinstance(url, str) or not url.strip():
-        raise InputError("connection string is empty (e.g. udpin:127.0.0.1:14550 or tcp:127.0.0.1:5760)")
+    spec = parse_connection(url)
+    if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
+        raise InputError(f"baud rate must be a positive whole number, got {baud!r}")
     if not (1 <= source_system <= 255 and 0 <= source_component <= 255):
         raise InputError("source_system must be 1..255 and source_component 0..255")
     chatter = io.StringIO()
     try:
         with contextlib.redirect_stdout(chatter):
-            conn = mavutil.mavlink_connection(url, baud=baud, source_system=source_system,
-                                              source_component=source_component, autoreconnect=False,
-                                              retries=max(1, int(connect_timeout_s / 0.5)),
-                                              reconnect_delay=0.5)
-    except Exception as exc:  # OSError, ValueError, and bare exceptions pymavlink raises for devices
+            if spec.kind == "serial":
+                conn = _open_serial(spec, baud, source_system, source_component)
+            else:
+                conn = mavutil.mavlink_connection(spec.url, source_system=source_system,
+                                                  source_component=source_component, autoreconnect=False,
+                                                  retries=max(1, int(connect_timeout_s / 0.5)),
+                                                  reconnect_delay=0.5)
+    except (InputError, ConnectionFailed):
+        raise
+    except OSError as exc:
+        if exc.errno == errno.EADDRNOTAVAIL:
+            raise InputError(f"{url}: {spec.host} is not an address of this machine (listen on "
+                             "127.0.0.1 or 0.0.0.0)") from None
+        raise ConnectionFailed(f"cannot open {url}: {exc.strerror or exc}") from exc
+    except Exception as exc:  # ValueError, and bare exceptions pymavlink raises
         raise ConnectionFailed(f"cannot open {url}: {exc}") from exc
+    except SystemExit as exc:  # pymavlink exits on some malformed strings; parse_connection should catch them first
+        raise InputError(f"{url}: {chatter.getvalue().strip() or 'not a valid connection string'}") from exc
     finally:
         if chatter.getvalue().strip():
             log.debug("pymavlink: %s", chatter.getvalue().strip())

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterator
+from typing import Iterator, Optional
 
 # MAVLink numbers used across the project (the same as pymavlink's mavutil.mavlink constants).
 MAV_CMD_NAV_WAYPOINT = 16
@@ -66,6 +66,20 @@ NON_INT_FRAME = {
     MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: MAV_FRAME_GLOBAL_TERRAIN_ALT,
 }
 AUTOPILOTS = ("ardupilot", "px4")
+#: Frames whose x/y are latitude/longitude (ranges -90..90 and -180..180 apply).
+GLOBAL_FRAMES = frozenset({MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_INT,
+                           MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                           MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+#: MAV_CMD_NAV_* commands are numbered below this (MAVLink's NAV_LAST is 95): they need an altitude.
+NAV_COMMAND_END = 100
+FLOAT32_MAX = 3.4028234663852886e38
+INT32_MAX = 2**31 - 1
+#: What a person calls each MissionItem field in an error message.
+FIELD_NAMES = {
+    "command": "command", "frame": "frame", "param1": "param1", "param2": "param2", "param3": "param3",
+    "param4": "param4", "lat_deg": "latitude", "lon_deg": "longitude", "alt_m": "altitude",
+    "autocontinue": "autocontinue", "current": "current",
+}
 
 
 @dataclass(frozen=True)
@@ -104,13 +118,72 @@ class MissionItem:
         return any(math.isnan(v) for v in (*self.params, self.lat_deg, self.lon_deg, self.alt_m))
 
 
+def _shown(v) -> str:
+    if isinstance(v, float) and math.isnan(v):
+        return "NaN (null)"
+    return repr(v)
+
+
+def item_problem(item: MissionItem) -> Optional[tuple[str, str]]:
+    """The first field of ``item`` that no MISSION_ITEM_INT can carry (or no autopilot accepts), as
+    ``(field name, what is wrong)``, or None when it can be sent.
+
+    The rules are the wire's: ``command`` uint16, ``frame`` uint8, params 1-4 float32 (NaN allowed:
+    PX4 uses it for "unchanged"), latitude/longitude int32 degrees x 1e7 (so finite, and in a
+    global frame -90..90 / -180..180), altitude float32, finite for a NAV_* command.
+    """
+    for name, hi in (("command", 65535), ("frame", 255)):
+        v = getattr(item, name)
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= hi:
+            return name, f"got {_shown(v)}, must be a whole number 0..{hi}"
+    for name in ("param1", "param2", "param3", "param4"):
+        v = getattr(item, name)
+        if not _is_real(v) or not (math.isnan(v) or abs(v) <= FLOAT32_MAX):
+            return name, f"got {_shown(v)}, must be a number (or null) within float32 range"
+    in_global = item.frame in GLOBAL_FRAMES
+    for name, limit in (("lat_deg", 90.0), ("lon_deg", 180.0)):
+        v = getattr(item, name)
+        word = FIELD_NAMES[name]
+        if not _is_real(v) or not math.isfinite(v):
+            return name, f"got {_shown(v)}, a {word} must be a number"
+        if in_global and abs(v) > limit:
+            return name, f"got {v!r}, must be -{limit:g}..{limit:g} degrees"
+        if abs(round(v * 1e7)) > INT32_MAX:
+            return name, f"got {v!r}, does not fit MISSION_ITEM_INT (|value| <= 214.748 degrees)"
+    v = item.alt_m
+    nav = 0 < item.command < NAV_COMMAND_END
+    if not _is_real(v) or math.isinf(v) or (math.isnan(v) and nav) or abs(v) > FLOAT32_MAX:
+        what = "a number" if nav else "a number (or null)"
+        return "alt_m", f"got {_shown(v)}, must be {what} within float32 range"
+    for name in ("autocontinue", "current"):
+        if not isinstance(getattr(item, name), bool):
+            return name, f"got {_shown(getattr(item, name))}, must be true or false"
+    return None
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_items(mission: "Mission", where: str = "mission") -> None:
+    """:class:`~loiterpath.errors.InputError` naming the first item and field of ``mission`` that
+    cannot be sent (see :func:`item_problem`): ``"<where>: item 3 latitude: got NaN ..."``."""
+    from ..errors import InputError
+
+    for i, item in enumerate(mission.items):
+        bad = item_problem(item)
+        if bad is not None:
+            raise InputError(f"{where}: item {i} {FIELD_NAMES[bad[0]]}: {bad[1]}")
+
+
 def _num(v: float):
     """JSON has no NaN: write NaN (legal in some params) as null."""
     return None if math.isnan(v) else v
 
 
 def _float(v) -> float:
-    return math.nan if v is None else float(v)
+    """A param as JSON holds it: a number, or null for NaN."""
+    return math.nan if v is None else _real(v)
 
 
 @dataclass(frozen=True)
@@ -160,17 +233,53 @@ class Mission:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Mission":
+        """The Mission of :meth:`to_dict`; ValueError naming the item and field that is malformed."""
         try:
-            items = tuple(
-                MissionItem(
-                    command=int(it["command"]), frame=int(it["frame"]),
-                    param1=_float(it["params"][0]), param2=_float(it["params"][1]),
-                    param3=_float(it["params"][2]), param4=_float(it["params"][3]),
-                    lat_deg=float(it["lat_deg"]), lon_deg=float(it["lon_deg"]), alt_m=float(it["alt_m"]),
-                    autocontinue=bool(it.get("autocontinue", True)), current=bool(it.get("current", False)),
-                )
-                for it in d["items"]
-            )
-            return cls(items=items, autopilot=str(d.get("autopilot", "ardupilot")))
-        except (KeyError, TypeError, IndexError) as exc:
+            raw = d["items"]
+            if not isinstance(raw, list):
+                raise TypeError("items must be a list")
+        except (KeyError, TypeError) as exc:
             raise ValueError(f"malformed mission description: {exc}") from exc
+        items = []
+        for i, it in enumerate(raw):
+            field = "params"
+            try:
+                params = it["params"]
+                if not isinstance(params, list) or len(params) != 4:
+                    raise TypeError("must be a list of 4 numbers (or nulls)")
+                kw = {}
+                for field, key, conv in (("command", "command", _whole), ("frame", "frame", _whole),
+                                         ("params[0]", 0, _float), ("params[1]", 1, _float),
+                                         ("params[2]", 2, _float), ("params[3]", 3, _float),
+                                         ("lat_deg", "lat_deg", _real), ("lon_deg", "lon_deg", _real),
+                                         ("alt_m", "alt_m", _real)):
+                    kw[field] = conv(params[key] if isinstance(key, int) else it[key])
+                field = "autocontinue/current"
+                items.append(MissionItem(
+                    command=kw["command"], frame=kw["frame"], param1=kw["params[0]"], param2=kw["params[1]"],
+                    param3=kw["params[2]"], param4=kw["params[3]"], lat_deg=kw["lat_deg"], lon_deg=kw["lon_deg"],
+                    alt_m=kw["alt_m"], autocontinue=_flag(it.get("autocontinue", True)),
+                    current=_flag(it.get("current", False))))
+            except KeyError as exc:
+                raise ValueError(f"malformed mission description: item {i}: missing {exc}") from exc
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"malformed mission description: item {i} {field}: {exc}") from exc
+        return cls(items=tuple(items), autopilot=str(d.get("autopilot", "ardupilot")))
+
+
+def _whole(v) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer():
+        raise TypeError(f"got {v!r}, must be a whole number")
+    return int(v)
+
+
+def _real(v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise TypeError(f"got {v!r}, must be a number")
+    return float(v)
+
+
+def _flag(v) -> bool:
+    if not isinstance(v, bool):
+        raise TypeError(f"got {v!r}, must be true or false")
+    return v
