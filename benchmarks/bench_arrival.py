@@ -20,6 +20,21 @@ air): flown <= naive, x-track RMS < 5 m, |R error| < 3 %, |arrival - 1| < 10 %; 
 marked with ``!``.
 
     .venv/bin/python benchmarks/bench_arrival.py [--wind E,N] [--speed-check]
+
+``--arduplane [BINARY]`` (default ``$ARDUPLANE``) flies the matrix on real ArduPlane SITL instead
+(``tests/sitl/_matrix_support.py``): every scenario in calm air and in the ``--winds`` (speed @
+compass direction it comes from, SITL's SIM_WIND_SPD/SIM_WIND_DIR), each with ``fly_to_sensor``
+and the naive mission from the same pose, at ``--speedup`` (default 4), ``--jobs`` SITL processes
+at once (at most 2). Each flight is appended to ``--rows`` as it lands (JSON lines, with the plan
+and the track pickled beside it), then the embedded simulator flies every recorded plan from the
+very pose where ArduPlane switched, and one table shows both side by side, against the targets
+(captured in the planned direction; transit cross-track RMS <= 5 m, max <= 15 m; flown radius
+within 2 %; capture <= 3 s after the plan's capture time; late by no more than the naive mission is
+after its own optimum) and the simulator's fidelity (RMS of the cross-track difference <= 2 m,
+capture within 1 s). ``--from-rows FILE`` prints the table of an earlier run without flying.
+
+    .venv/bin/python benchmarks/bench_arrival.py --arduplane --winds 5@270,8@270,5@0,8@0 --jobs 2
+    .venv/bin/python benchmarks/bench_arrival.py --from-rows /tmp/matrix/rows.jsonl
 """
 
 from __future__ import annotations
@@ -188,11 +203,146 @@ def print_table(rows, calm=True, out=sys.stdout):
         out.write(f"targets missed: {missed} ('!')\n")
 
 
+# ------------------------------------------------------------------ ArduPlane SITL side by side
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sitl"))
+
+
+def _parse_winds(text):
+    out = []
+    for part in (p for p in text.split(",") if p.strip()):
+        try:
+            spd, frm = part.split("@")
+            out.append((float(spd), float(frm)))
+        except ValueError:
+            raise SystemExit(f"bench_arrival: --winds takes SPEED@FROM_DEG,..., got {part!r}") from None
+    return out
+
+
+def _fly_arduplane_job(args):
+    """One SITL process: the scenarios in one wind (run in a worker process)."""
+    binary, instance, speedup, wind, names, rows_path = args
+    import _matrix_support as ms
+
+    flights = str(Path(rows_path).with_suffix("")) + "-flights"
+    done = []
+    with ms.ArduPlaneMatrix(binary, instance, speedup, wind=wind, log=lambda *a: None) as m:
+        for sc in [s for s in SCENARIOS if s.name in names]:
+            try:
+                row = m.row(sc, save_dir=flights)
+            except Exception as exc:  # noqa: BLE001 (one failed flight must not lose the others)
+                sys.stderr.write(f"{sc.name} (wind {wind}): {exc}\n")
+                continue
+            ms.save_row(row, Path(rows_path).parent, name=Path(rows_path).name)
+            done.append(sc.name)
+            sys.stderr.write(f"flown on ArduPlane: {sc.name} wind {wind[0]:g}@{wind[1]:g}\n")
+    return done
+
+
+def fly_arduplane(binary, winds, names, rows_path, speedup=4.0, jobs=1):
+    """Fly every scenario in every wind on ArduPlane SITL, ``jobs`` processes at once."""
+    import random
+    from concurrent.futures import ProcessPoolExecutor
+
+    jobs = max(1, min(int(jobs), 2))
+    base = random.Random().randrange(1, 200)
+    work = [(str(binary), base + k, speedup, w, names, str(rows_path)) for k, w in enumerate(winds)]
+    if jobs == 1:
+        for w in work:
+            _fly_arduplane_job(w)
+        return
+    with ProcessPoolExecutor(max_workers=jobs) as ex:
+        list(ex.map(_fly_arduplane_job, work))
+
+
+def side_by_side(rows_path):
+    """Rows for the table: each ArduPlane flight with the embedded simulator flying the same plan
+    from the same switch pose (``_matrix_support.fly_sim``)."""
+    import pickle
+    import _matrix_support as ms
+
+    byname = {s.name: s for s in SCENARIOS}
+    flights = Path(str(Path(rows_path).with_suffix("")) + "-flights")
+    out = []
+    for r in ms.load_rows(rows_path):
+        key = ms.flight_key(r.name, r.wind_spd_ms, r.wind_from_deg)
+        f = flights / f"{key}.pkl"
+        sim = diff = None
+        if f.is_file():
+            b = pickle.load(open(f, "rb"))
+            sim, ser = ms.fly_sim(byname[r.name], b["plan"], b["wind"],
+                                  at=ms.switch_pose(b["series"], b["start_vehicle_s"]))
+            diff = ms.xtrack_difference_m(b["series"], b["start_vehicle_s"], ser, r.ideal_s)
+        out.append((r, sim, diff))
+    return out
+
+
+def print_side_by_side(triples, out=sys.stdout):
+    def f(v, fmt="{:.1f}"):
+        return "-" if v is None else fmt.format(v)
+
+    head = (f"{'scenario':30s} {'wind':>6s} {'path':4s} | {'AP rms':>6s} {'max':>5s} {'late':>5s} {'R err':>6s} "
+            f"{'naive+':>6s} {'targets':8s} | {'sim rms':>7s} {'max':>5s} {'late':>5s} {'naive+':>6s} | "
+            f"{'dXT':>4s} {'dcap':>5s}\n")
+    out.write(head)
+    names = ("direction", "rms<=5", "max<=15", "R<=2%", "late<=3s", "<=naive")
+    met = {k: 0 for k in names}
+    for r, s, d in triples:
+        t = r.targets()
+        for k in names:
+            met[k] += bool(t[k])
+        marks = "".join("." if t[k] else ("?" if t[k] is None else "x") for k in names)
+        rerr = None if r.radius_m is None else 100.0 * (r.radius_m - r.asked_m) / r.asked_m
+        dcap = None if (s is None or s.flown_s is None or r.flown_s is None) else s.flown_s - r.flown_s
+        wind = "calm" if r.wind_spd_ms == 0 else f"{r.wind_spd_ms:g}@{r.wind_from_deg:g}"
+        out.write(f"{r.name:30s} {wind:>6s} {r.word:4s} | {r.rms_m:6.1f} {r.max_m:5.1f} {f(r.late_s):>5s} "
+                  f"{f(rerr, '{:+.1f}'):>5s}% {f(r.naive_late_s):>6s} {marks:8s} | "
+                  f"{f(None if s is None else s.rms_m):>7s} {f(None if s is None else s.max_m):>5s} "
+                  f"{f(None if s is None else s.late_s):>5s} {f(None if s is None else s.naive_late_s):>6s} | "
+                  f"{f(d):>4s} {f(dcap, '{:+.1f}'):>5s}\n")
+    out.write("targets (ArduPlane), '.' met 'x' missed '?' not measured, in the order: "
+              + ", ".join(names) + "\n")
+    out.write("met: " + ", ".join(f"{k} {met[k]}/{len(triples)}" for k in names) + "\n")
+    out.write("late = flown capture - the plan's capture time (s); naive+ = the naive mission's capture - its "
+              "own optimum (s); dXT = RMS (m) of ArduPlane's minus the simulator's cross-track over the "
+              "transit; dcap = simulator - ArduPlane capture time (s)\n")
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog="example: bench_arrival.py --arduplane --winds 5@270,8@0 --jobs 2",
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--wind", default=None, metavar="E,N",
                     help="fly every scenario in this wind (m/s); default: calm scenarios in calm air")
+    ap.add_argument("--arduplane", nargs="?", const="", default=None, metavar="BINARY",
+                    help="fly the matrix on ArduPlane SITL (default binary: $ARDUPLANE) and the embedded "
+                         "simulator side by side")
+    ap.add_argument("--winds", default="5@270,8@270,5@0,8@0", metavar="SPD@FROM,...",
+                    help="winds for --arduplane besides calm air (m/s @ compass deg it comes from); '' for none")
+    ap.add_argument("--scenarios", default=None, help="comma-separated scenario names (default: all)")
+    ap.add_argument("--speedup", type=float, default=4.0, help="SITL speed-up (default 4)")
+    ap.add_argument("--jobs", type=int, default=1, help="SITL processes at once (1 or 2)")
+    ap.add_argument("--rows", default="arrival-matrix.jsonl", help="where --arduplane appends its rows")
+    ap.add_argument("--from-rows", default=None, metavar="FILE", help="print the side-by-side table of FILE")
     a = ap.parse_args(argv)
+    if a.from_rows is not None or a.arduplane is not None:
+        rows_path = Path(a.from_rows or a.rows)
+        if a.arduplane is not None:
+            from loiterpath.errors import InputError
+            from loiterpath.sim.arduplane import check_binary
+            try:
+                binary = check_binary(a.arduplane or None)
+            except InputError as exc:
+                sys.stderr.write(f"bench_arrival: {exc}\n")
+                return 2
+            names = a.scenarios.split(",") if a.scenarios else [s.name for s in SCENARIOS if s.wind_en == (0.0, 0.0)]
+            winds = [(0.0, 0.0)] + _parse_winds(a.winds)
+            fly_arduplane(binary, winds, names, rows_path, speedup=a.speedup, jobs=a.jobs)
+        elif not rows_path.is_file():
+            sys.stderr.write(f"bench_arrival: {rows_path} does not exist\n")
+            return 2
+        print(f"ArduPlane SITL and the embedded simulator, same plans from the same poses ({rows_path})")
+        print_side_by_side(side_by_side(rows_path))
+        return 0
     if a.wind is None:
         scs = [s for s in SCENARIOS if s.wind_en == (0.0, 0.0)]
         rows = run(scs, (0.0, 0.0))

@@ -1,0 +1,47 @@
+"""A representative part of the arrival matrix flown on real ArduPlane SITL, against the targets.
+
+The whole matrix (every arrival scenario, calm and 5/8 m/s winds from two directions) is
+``benchmarks/bench_arrival.py --arduplane``; CI flies a small subset: a hold start whose path
+reverses its turn (RL), and a start inside the target circle in a 5 m/s wind. Each flight:
+``fly_to_sensor`` from the staged start, then the naive single ``NAV_LOITER_TURNS`` from the plan's
+own start pose. Targets (issue 13): captured in the planned direction; transit cross-track RMS
+<= 5 m and max <= 15 m; flown radius within 2 % of the asked; captured no later than 3 s after the
+plan's capture time; no later after the optimum than the naive mission is after its own.
+Skipped, saying why, without ARDUPLANE. Wall time: about 2-3 minutes per scenario at speed-up 4.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from _matrix_support import ArduPlaneMatrix, free_instance  # tests/sitl is on sys.path (rootdir conftest)
+
+pytestmark = [pytest.mark.sitl, pytest.mark.slow]
+
+SPEEDUP = float(os.environ.get("LOITERPATH_MATRIX_SPEEDUP", "4"))
+#: (scenario name, SIM_WIND_SPD m/s, SIM_WIND_DIR deg it comes from)
+CASES = [("near-ccw-hold-ccw", 0.0, 0.0), ("inside-either", 5.0, 270.0)]
+
+
+def _scenario(name):
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "e2e"))
+    import _e2e_support as e2e
+    return next(s for s in e2e.SCENARIOS if s.name == name)
+
+
+@pytest.mark.parametrize("name,wind_spd,wind_from", CASES, ids=[c[0] for c in CASES])
+def test_matrix_scenario_meets_targets_on_arduplane(arduplane_binary, name, wind_spd, wind_from):
+    with ArduPlaneMatrix(arduplane_binary, free_instance(), SPEEDUP, wind=(wind_spd, wind_from)) as m:
+        row = m.row(_scenario(name), save_dir=None)
+    t = row.targets()
+    summary = (f"{name}: rms {row.rms_m:.1f} m, max {row.max_m:.1f} m, R {row.radius_m} / {row.asked_m}, "
+               f"late {row.late_s} s, naive late {row.naive_late_s} s, targets {t}")
+    assert t["direction"], summary
+    assert t["rms<=5"] and t["max<=15"], summary
+    assert t["R<=2%"], summary
+    assert t["late<=3s"], summary
+    assert t["<=naive"] is not False, summary
