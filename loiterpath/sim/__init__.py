@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from typing import Any, Optional, Sequence
 
 from ..errors import InputError, OperationError
-from .server import SimServer, parse_listen
+from .server import MODE_MANUAL, SimServer, parse_listen, parse_out
 
-__all__ = ["SimServer", "SimHandle", "SimVehicle", "start_simulator", "parse_listen"]
+__all__ = ["SimServer", "SimHandle", "SimVehicle", "start_simulator", "parse_listen", "parse_out"]
 
 
 def __getattr__(name: str) -> Any:
@@ -102,7 +102,7 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
                     gust_ms: float = 0.0, gps_noise_m: float = 0.0,
                     airborne: Optional[Sequence[float]] = None, require_signing_key: Optional[bytes | str] = None,
                     mission_capacity: int = 650, physics_dt_s: float = 0.02, sysid: int = 1,
-                    vehicle: Any = None) -> SimHandle:
+                    vehicle: Any = None, out: Sequence[str] = ()) -> SimHandle:
     """Start an embedded simulator on loopback and return its :class:`SimHandle`.
 
     ``listen``: ``"udpin:127.0.0.1:PORT"`` or ``"tcp:127.0.0.1:PORT"`` (or a list of them; port 0 =
@@ -111,7 +111,9 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
     ``wind_ms``: steady wind velocity (east, north) in m/s, the direction it blows towards. ``airborne``: start in
     flight at (lat, lon, rel_alt_m, compass heading deg). ``require_signing_key``: 32 bytes (or 64 hex
     digits, or a passphrase hashed with SHA-256) to require MAVLink 2 signing. ``vehicle``: an already built vehicle object to serve instead of a new
-    ``SimVehicle`` (tests use this).
+    ``SimVehicle`` (tests use this). ``out``: ``"udpout:127.0.0.1:PORT"`` addresses sent to from the
+    start (QGroundControl waits on 14550, MAVSDK on 14540); ``listen`` may then be empty.
+    A new vehicle on the ground boots in MANUAL, as ArduPlane does; ``airborne`` starts in FBWA.
     """
     lat, lon, alt = _check_home(home)
     if isinstance(require_signing_key, str):
@@ -126,7 +128,10 @@ def start_simulator(*, listen: str | Sequence[str] = "udpin:127.0.0.1:0",
         cls = _vehicle_class()
         vehicle = cls(lat, lon, alt, params=params, wind_ms=tuple(wind_ms), gust_ms=gust_ms,
                       gps_noise_m=gps_noise_m, seed=seed, airborne=tuple(airborne) if airborne else None)
+        if airborne is None:
+            vehicle.set_mode(MODE_MANUAL)
+            vehicle.step(0.0)        # the mode-change event, before anyone listens
     server = SimServer(vehicle, listen, speedup=speedup, physics_dt_s=physics_dt_s, sysid=sysid,
-                       mission_capacity=mission_capacity, signing_key=require_signing_key)
+                       mission_capacity=mission_capacity, signing_key=require_signing_key, out=out)
     server.start()
     return SimHandle(server=server, vehicle=vehicle)

@@ -38,7 +38,9 @@ from typing import Any, Callable, Optional, Sequence
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from ..errors import InputError, OperationError
+from . import streams
 from .mission_store import MissionStore, Outgoing
+from .params import INDEX_BY_NAME, ParamTable
 
 log = logging.getLogger(__name__)
 
@@ -55,20 +57,29 @@ MAV_RESULT_DENIED = M.MAV_RESULT_DENIED
 MAV_RESULT_UNSUPPORTED = M.MAV_RESULT_UNSUPPORTED
 MAV_RESULT_FAILED = M.MAV_RESULT_FAILED
 
-#: Messages a link streams by default and their default interval (sim seconds): ~1 Hz like Plane.
-DEFAULT_STREAMS: dict[int, float] = {
-    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
-    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
-    M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
-    M.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
-    M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: 1.0,
-    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
-    M.MAVLINK_MSG_ID_ATTITUDE: 1.0,
-    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 1.0,
-    M.MAVLINK_MSG_ID_VFR_HUD: 1.0,
-}
+MODE_INITIALISING = 16
+#: Messages built here; the others come from :func:`loiterpath.sim.streams.build`.
+_BASIC = frozenset({M.MAVLINK_MSG_ID_HEARTBEAT, M.MAVLINK_MSG_ID_MISSION_CURRENT, M.MAVLINK_MSG_ID_SYSTEM_TIME,
+                    M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_SYS_STATUS,
+                    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_VFR_HUD,
+                    M.MAVLINK_MSG_ID_GPS_RAW_INT, M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT})
+#: Messages a link streams by default and their default interval (sim seconds): ArduPlane's 1 Hz groups.
+DEFAULT_STREAMS: dict[int, float] = dict(streams.DEFAULT_STREAMS)
 #: Messages that can be streamed with SET_MESSAGE_INTERVAL or sent once with REQUEST_MESSAGE.
-STREAMABLE = frozenset(DEFAULT_STREAMS) | {M.MAVLINK_MSG_ID_HOME_POSITION, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION}
+STREAMABLE = streams.SENDABLE
+#: Accepted by REQUEST_MESSAGE / SET_MESSAGE_INTERVAL as ArduPlane does, though nothing is sent
+#: here (ArduPlane has no camera; AVAILABLE_MODES is not in the dialect the simulator encodes with).
+ACCEPTED_NOT_SENT = frozenset({M.MAVLINK_MSG_ID_CAMERA_INFORMATION, 435})
+#: ArduPlane's AUTOPILOT_VERSION (measured on the V4.7.0-dev SITL the simulator is compared with).
+AUTOPILOT_CAPABILITIES = 62319           # MISSION_FLOAT/INT, COMMAND_INT, PARAM_FLOAT, FTP, attitude and
+#                                          global position targets, terrain, fence, rally, compass cal, MAVLink 2
+FLIGHT_SW_VERSION = (4 << 24) | (7 << 16) | (0 << 8) | 0   # 4.7.0, type 0 = dev
+FLIGHT_CUSTOM_VERSION = b"2598e9d4"     # the ArduPilot commit whose answers are imitated
+#: STATUSTEXTs ArduPlane sends while booting (a subset), at these sim times (s).
+BOOT_TEXTS = ((0.5, "ArduPilot Ready"), (streams.GPS_FOUND_S, "GPS 1: detected u-blox"),
+              (streams.GPS_FOUND_S + 0.5, "EKF3 IMU0 is using GPS"), (streams.READY_S, "AHRS: EKF3 active"))
+#: Vehicle texts ArduPlane does not send (it says nothing on arming, disarming or a mode change).
+_SILENT_TEXTS = frozenset({"Arming motors", "Disarming motors"})
 
 SIGNING_EPOCH_UNIX = 1420070400          # 2015-01-01, MAVLink signing timestamps count 10 us from here
 SIM_EPOCH_UNIX_US = 1_767_225_600_000_000  # SYSTEM_TIME's clock starts at 2026-01-01T00:00Z (sim)
@@ -76,6 +87,24 @@ MAX_UDP_LINKS = 32
 MAX_TCP_CLIENTS = 16
 MAX_TCP_OUTBUF = 1 << 20
 MAX_STEPS_PER_LOOP = 200
+
+
+def parse_out(spec: str) -> tuple[str, int]:
+    """``"udpout:HOST:PORT"`` -> (host, port): where the simulator sends first (loopback only)."""
+    try:
+        kind, host, port_s = spec.split(":")
+        port = int(port_s)
+    except ValueError as exc:
+        raise InputError(f"--out address must look like udpout:127.0.0.1:14550, got {spec!r}") from exc
+    if kind.lower() != "udpout":
+        raise InputError(f"--out address kind must be udpout, got {kind!r} (use --listen for udpin and tcp)")
+    if host == "localhost":
+        host = "127.0.0.1"
+    if not host.startswith("127."):
+        raise InputError(f"the simulator sends to loopback only (127.0.0.1), got {host!r}")
+    if not 1 <= port <= 65535:
+        raise InputError(f"--out port must be 1..65535, got {port}")
+    return host, port
 
 
 def parse_listen(spec: str) -> tuple[str, str, int]:
@@ -153,8 +182,10 @@ class SigningVerifier:
 class _Link:
     """One client: its MAVLink encoder/parser, streams and output path."""
 
-    def __init__(self, server: "SimServer", name: str, sender: Callable[[bytes], None], now_s: float):
+    def __init__(self, server: "SimServer", name: str, sender: Callable[[bytes], None], now_s: float,
+                 persistent: bool = False):
         self.name = name
+        self.persistent = persistent     # an --out link: never dropped for refused sends
         self.sender = sender
         self.server = server
         self.enc = mav2.MAVLink(None, srcSystem=server.sysid, srcComponent=server.compid)
@@ -167,6 +198,8 @@ class _Link:
             self.enc.signing.timestamp = server.signing.timestamp
         self.intervals: dict[int, float] = dict(DEFAULT_STREAMS)
         self.next_due: dict[int, float] = {k: now_s for k in self.intervals}
+        self.next_timesync = now_s + streams.TIMESYNC_INTERVAL_S
+        self.next_min_due = now_s
         self.param_queue: list[int] = []
         self.last_rx_wall = time.monotonic()
         self.errors = 0
@@ -187,7 +220,7 @@ class _Link:
         except (OSError, struct.error, TypeError, ValueError) as exc:
             self.errors += 1
             log.debug("send to %s failed: %s", self.name, exc)
-            if isinstance(exc, ConnectionRefusedError) and self.errors > 20:
+            if isinstance(exc, ConnectionRefusedError) and self.errors > 20 and not self.persistent:
                 self.alive = False
 
 
@@ -204,21 +237,25 @@ class SimServer:
     ``listen``: one or more ``"udpin:127.0.0.1:PORT"`` / ``"tcp:127.0.0.1:PORT"`` (port 0 = a free
     one; see :attr:`endpoints`). ``speedup``: sim seconds per wall second. ``physics_dt_s``: fixed
     physics step (sim seconds). ``mission_capacity``: items the mission holds, home included (over it:
-    ``NO_SPACE``). ``signing_key``: 32 bytes to require MAVLink 2 signing, or None.
+    ``NO_SPACE``). ``signing_key``: 32 bytes to require MAVLink 2 signing, or None. ``out``:
+    ``"udpout:127.0.0.1:PORT"`` addresses the simulator sends to from the start (heartbeats and
+    streams, as ArduPilot SITL's and MAVProxy's ``--out`` do), answering whatever comes back.
     Thread safety: hold :attr:`lock` to touch the vehicle from another thread.
     """
 
     def __init__(self, vehicle: Any, listen: str | Sequence[str] = "udpin:127.0.0.1:0", *, speedup: float = 20.0,
                  physics_dt_s: float = 0.02, sysid: int = 1, compid: int = 1, mission_capacity: int = 650,
-                 signing_key: Optional[bytes] = None):
+                 signing_key: Optional[bytes] = None, out: Sequence[str] = ()):
         if not (math.isfinite(speedup) and speedup > 0):
             raise InputError(f"speedup must be a positive number, got {speedup}")
         if not (math.isfinite(physics_dt_s) and 0 < physics_dt_s <= 1.0):
             raise InputError(f"physics_dt_s must be in (0, 1], got {physics_dt_s}")
         specs = [listen] if isinstance(listen, str) else list(listen)
-        if not specs:
-            raise InputError("give at least one listen address")
+        outs = [out] if isinstance(out, str) else list(out)
+        if not specs and not outs:
+            raise InputError("give at least one listen or out address")
         self._specs = [parse_listen(s) for s in specs]
+        self._outs = [parse_out(s) for s in outs]
         self.vehicle = vehicle
         self.speedup = float(speedup)
         self.dt = float(physics_dt_s)
@@ -243,6 +280,14 @@ class SimServer:
         self._started = threading.Event()
         self._error: Optional[BaseException] = None
         self._last_frozen_hb = 0.0
+        self.params = ParamTable(vehicle.params)
+        self.battery = streams.Battery(capacity_mah=self.params.get("BATT_CAPACITY")
+                                       if "BATT_CAPACITY" in self.params else 3300.0)
+        self._boot_texts = [t for t in BOOT_TEXTS if t[0] >= self.sim_time_s]
+        self._next_home_s = self.sim_time_s + streams.HOME_INTERVAL_DISARMED_S
+        self._out_socks: list[socket.socket] = []
+        self._state_cache: Any = None
+        self._battery_dt = 0.0
         self._sync_mission()
 
     # ------------------------------------------------------------------ lifecycle
@@ -268,6 +313,16 @@ class SimServer:
                     self._tcp_listen.append(s)
                     self._sel.register(s, selectors.EVENT_READ, ("listen", s))
                 self.endpoints.append((kind, host, s.getsockname()[1]))
+            for host, port in self._outs:
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                s.bind(("127.0.0.1", 0))
+                s.setblocking(False)
+                self._out_socks.append(s)
+                self._udp.append(s)
+                self._sel.register(s, selectors.EVENT_READ, ("udp", s))
+                link = _Link(self, f"udpout:{host}:{port}", (lambda b, s=s, a=(host, port): s.sendto(b, a)),
+                             self.sim_time_s, persistent=True)
+                self._udp_links[(s, (host, port))] = link
         except OSError as exc:
             self._close_all()
             raise OperationError(f"cannot listen on {self._specs}: {exc}") from exc
@@ -375,23 +430,56 @@ class SimServer:
         self._broadcast(hb)
         self._broadcast_text(M.MAV_SEVERITY_CRITICAL, f"Simulator failure: {self._error}"[:150])
 
+    def _state(self) -> Any:
+        """The vehicle's state, computed once per physics step for all the messages built from it."""
+        if self._state_cache is None:
+            self._state_cache = self.vehicle.state()
+        return self._state_cache
+
+    def _flying(self) -> bool:
+        return bool(self.vehicle.armed) and not bool(getattr(self._state(), "on_ground", False))
+
     def _after_step(self, events: Sequence[Any]) -> None:
+        self._state_cache = None
         now = self.sim_time_s
+        self._battery_dt += self.dt
+        if self._battery_dt >= 0.2:        # the battery needs no 50 Hz
+            self.battery.step(self._battery_dt, float(getattr(self._state(), "throttle_pct", 0.0)),
+                              bool(self.vehicle.armed))
+            self._battery_dt = 0.0
         self._send_out(self.mission.update(now))
         for ev in events:
             self._on_vehicle_event(ev)
         self._sync_mission()
+        while self._boot_texts and now >= self._boot_texts[0][0]:
+            text = self._boot_texts.pop(0)[1]
+            self._broadcast_text(M.MAV_SEVERITY_INFO, text)
+        if now >= self._next_home_s:
+            # a disarmed ArduPlane re-sets home every few seconds and sends it each time
+            self._next_home_s = now + streams.HOME_INTERVAL_DISARMED_S
+            if not self.vehicle.armed:
+                self._broadcast(self._build(M.MAVLINK_MSG_ID_HOME_POSITION))
+                self._broadcast(self._build(M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN))
         for link in self.links:
+            if now + 1e-9 >= link.next_timesync:
+                link.next_timesync = now + streams.TIMESYNC_INTERVAL_S
+                link.send(mav2.MAVLink_timesync_message(0, self._time_ns()))
+            if now + 1e-9 < link.next_min_due:
+                continue
+            next_min = math.inf
             for mid, interval in link.intervals.items():
                 if interval <= 0:
                     continue
                 due = link.next_due.get(mid, now)
                 if now + 1e-9 >= due:
                     # keep a steady cadence; after a long gap restart from now
-                    link.next_due[mid] = due + interval if now - due < interval else now + interval
+                    due = due + interval if now - due < interval else now + interval
+                    link.next_due[mid] = due
                     msg = self._build(mid)
                     if msg is not None:
                         link.send(msg)
+                next_min = min(next_min, due)
+            link.next_min_due = next_min
 
     def _on_vehicle_event(self, ev: Any) -> None:
         kind = getattr(ev, "kind", "")
@@ -404,7 +492,8 @@ class SimServer:
             self._broadcast(self._build(M.MAVLINK_MSG_ID_MISSION_CURRENT))
         elif kind == "mode":
             self._broadcast(self._build(M.MAVLINK_MSG_ID_HEARTBEAT))
-        if text:
+            return                  # ArduPlane announces a mode change by HEARTBEAT only
+        if text and str(text) not in _SILENT_TEXTS:
             self._broadcast_text(int(sev) if sev is not None else M.MAV_SEVERITY_INFO, str(text))
 
     def _sync_mission(self) -> None:
@@ -433,8 +522,9 @@ class SimServer:
                     break
                 link = self._udp_links.get((sock, addr))
                 if link is None:
-                    if len(self._udp_links) >= MAX_UDP_LINKS:
-                        oldest = min(self._udp_links, key=lambda k: self._udp_links[k].last_rx_wall)
+                    evictable = [k for k, lk in self._udp_links.items() if not lk.persistent]
+                    if len(self._udp_links) >= MAX_UDP_LINKS and evictable:
+                        oldest = min(evictable, key=lambda k: self._udp_links[k].last_rx_wall)
                         del self._udp_links[oldest]
                     link = _Link(self, f"udp:{addr[0]}:{addr[1]}",
                                  (lambda b, s=sock, a=addr: s.sendto(b, a)), self.sim_time_s)
@@ -610,13 +700,22 @@ class SimServer:
     def _time_boot_ms(self) -> int:
         return int(self.sim_time_s * 1000.0) & 0xFFFFFFFF
 
+    def _time_ns(self) -> int:
+        return int(self.sim_time_s * 1e9)
+
+    def _initialising(self) -> bool:
+        return self.sim_time_s < streams.BOOT_INITIALISING_S and not self.vehicle.armed
+
     def _base_mode(self) -> int:
+        """As measured on ArduPlane: CUSTOM | STABILIZE always (MANUAL too), MANUAL_INPUT except
+        while initialising, GUIDED in the navigating modes, SAFETY_ARMED when armed."""
+        if self._initialising():
+            return M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
         mode = int(self.vehicle.mode)
-        bm = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        bm = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED |
+              M.MAV_MODE_FLAG_STABILIZE_ENABLED)
         if mode in _GUIDED_LIKE:
-            bm |= M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
-        elif mode not in _MANUAL_LIKE:
-            bm |= M.MAV_MODE_FLAG_STABILIZE_ENABLED
+            bm |= M.MAV_MODE_FLAG_GUIDED_ENABLED
         if self.vehicle.armed:
             bm |= M.MAV_MODE_FLAG_SAFETY_ARMED
         return bm
@@ -640,10 +739,15 @@ class SimServer:
     def _build(self, mid: int) -> Any:
         v = self.vehicle
         if mid == M.MAVLINK_MSG_ID_HEARTBEAT:
+            if self._initialising():
+                return mav2.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                                      self._base_mode(), MODE_INITIALISING,
+                                                      M.MAV_STATE_CALIBRATING, 3)
+            # ArduPlane: ACTIVE only while flying; armed on the ground is STANDBY
             return mav2.MAVLink_heartbeat_message(
                 M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_ARDUPILOTMEGA, self._base_mode(),
                 _clamp_int(v.mode, 0, 2**32 - 1),
-                M.MAV_STATE_ACTIVE if v.armed else M.MAV_STATE_STANDBY, 3)
+                M.MAV_STATE_ACTIVE if self._flying() else M.MAV_STATE_STANDBY, 3)
         if mid == M.MAVLINK_MSG_ID_MISSION_CURRENT:
             return self._mission_current_msg()
         if mid == M.MAVLINK_MSG_ID_SYSTEM_TIME:
@@ -656,18 +760,21 @@ class SimServer:
                 _clamp_int(alt * 1000, -2**31, 2**31 - 1), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
                 int(self.sim_time_s * 1e6))
         if mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT |
-                    M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
-                    M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
-            return mav2.MAVLink_autopilot_version_message(caps, (4 << 24) | (6 << 16), 0, 0, 0, [0] * 8, [0] * 8,
-                                                          [0] * 8, 0, 0, 0, [0] * 18)
+            return mav2.MAVLink_autopilot_version_message(AUTOPILOT_CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0,
+                                                          list(FLIGHT_CUSTOM_VERSION), [0] * 8, [0] * 8, 0, 0, 0,
+                                                          [0] * 18)
         if mid == M.MAVLINK_MSG_ID_SYS_STATUS:
-            sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL |
-                       M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | M.MAV_SYS_STATUS_SENSOR_GPS |
-                       M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE | M.MAV_SYS_STATUS_AHRS)
-            return mav2.MAVLink_sys_status_message(sensors, sensors, sensors, 0, 12600, -1, 100, 0, 0, 0, 0, 0, 0,
-                                                   0, 0, 0)
-        s = v.state()
+            present, enabled, health = streams.sensor_bits(self.sim_time_s, bool(v.armed), self._flying(),
+                                                           int(v.mode))
+            b = self.battery
+            return mav2.MAVLink_sys_status_message(present, enabled, health, 200, _clamp_int(b.voltage_v * 1000, 0, 65535),
+                                                   _clamp_int(b.current_a * 100, -1, 32767), b.remaining_pct,
+                                                   0, 0, 0, 0, 0, 0, 0, 0, 0)
+        if mid == M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT and int(v.mode) == MODE_MANUAL:
+            return None                     # ArduPlane sends none in MANUAL
+        if mid in streams.ID.values() and mid not in _BASIC:
+            return streams.build(self, mid)
+        s = self._state()
         tb = self._time_boot_ms()
         i32 = (-2**31, 2**31 - 1)
         if mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
@@ -699,12 +806,13 @@ class SimServer:
 
     # ------------------------------------------------------------------ params
     def _param_names(self) -> list[str]:
-        return sorted(self.vehicle.params)
+        return self.params.names()
 
     def _param_msg(self, name: str, index: int, count: int) -> Any:
-        val = float(self.vehicle.params[name])
-        return mav2.MAVLink_param_value_message(name.encode("ascii", "replace")[:16], val,
-                                                M.MAV_PARAM_TYPE_REAL32, count, index)
+        from .params import param_type
+
+        return mav2.MAVLink_param_value_message(name.encode("ascii", "replace")[:16], self.params.get(name),
+                                                param_type(name), count, index)
 
     def _pump_params(self) -> None:
         names = None
@@ -728,7 +836,11 @@ class SimServer:
         return True
 
     def _dispatch(self, link: _Link, name: str, m: Any) -> None:
-        if name in ("HEARTBEAT", "RADIO_STATUS", "SYSTEM_TIME", "TIMESYNC", "STATUSTEXT"):
+        if name == "TIMESYNC":
+            if int(m.tc1) == 0:             # a request: answer with our clock (ns), echoing ts1
+                link.send(mav2.MAVLink_timesync_message(self._time_ns(), int(m.ts1)))
+            return
+        if name in ("HEARTBEAT", "RADIO_STATUS", "SYSTEM_TIME", "STATUSTEXT"):
             return
         if not self._for_us(m):
             self.stats["ignored"] += 1
@@ -759,10 +871,14 @@ class SimServer:
             if not ok:
                 self._text(link, M.MAV_SEVERITY_WARNING, f"Mode change to {int(m.custom_mode)} refused")
             return
+        if name == "REQUEST_DATA_STREAM":
+            self._request_data_stream(link, m)
+            return
         if name == "PARAM_REQUEST_LIST":
-            link.param_queue = list(range(len(self.vehicle.params)))
+            link.param_queue = list(range(len(self.params)))
             return
         if name == "PARAM_REQUEST_READ":
+            # ArduPlane: by index -> that index; by name -> index 65535; unknown -> no answer at all
             names = self._param_names()
             pid = m.param_id if isinstance(m.param_id, str) else bytes(m.param_id).decode("ascii", "replace")
             pid = pid.rstrip("\x00")
@@ -770,8 +886,8 @@ class SimServer:
             if idx >= 0:
                 if idx < len(names):
                     link.send(self._param_msg(names[idx], idx, len(names)))
-            elif pid in self.vehicle.params:
-                link.send(self._param_msg(pid, names.index(pid), len(names)))
+            elif pid in self.params:
+                link.send(self._param_msg(pid, INDEX_BY_NAME, len(names)))
             return
         if name == "PARAM_SET":
             self._param_set(link, m)
@@ -810,18 +926,28 @@ class SimServer:
             lk.enc.signing.timestamp = verifier.timestamp
 
     def _param_set(self, link: _Link, m: Any) -> None:
+        """Stored as the parameter's own type (whatever ``param_type`` says), echoed to every link;
+        an unknown name or a value that is not finite is ignored without an answer, as ArduPlane does."""
         pid = m.param_id if isinstance(m.param_id, str) else bytes(m.param_id).decode("ascii", "replace")
         pid = pid.rstrip("\x00")
-        val = float(m.param_value)
-        if pid not in self.vehicle.params:
-            self._text(link, M.MAV_SEVERITY_WARNING, f"Unknown parameter {pid}"[:50])
+        if self.params.set(pid, float(m.param_value)) is None:
+            log.debug("PARAM_SET %s ignored", pid)
             return
-        if not math.isfinite(val):
-            self._text(link, M.MAV_SEVERITY_WARNING, f"Param {pid} rejected: not finite"[:50])
-            return
-        self.vehicle.params[pid] = val
         names = self._param_names()
         self._broadcast(self._param_msg(pid, names.index(pid), len(names)))
+
+    def _request_data_stream(self, link: _Link, m: Any) -> None:
+        """REQUEST_DATA_STREAM (MAVProxy, Mission Planner): a whole ArduPlane stream group at
+        ``req_message_rate`` Hz on this link; rate 0 or ``start_stop`` 0 stops it. No answer."""
+        sid, rate, start = int(m.req_stream_id), int(m.req_message_rate), int(m.start_stop)
+        groups = list(streams.STREAM_GROUPS) if sid == M.MAV_DATA_STREAM_ALL else [sid]
+        interval = 1.0 / rate if (rate > 0 and start) else 0.0
+        now = self.sim_time_s
+        for g in groups:
+            for mid in streams.STREAM_GROUPS.get(g, ()):
+                link.intervals[mid] = interval
+                link.next_due[mid] = now + interval if interval > 0 else now
+        link.next_min_due = now
 
     def _set_mode(self, mode: int) -> bool:
         if not 0 <= mode < 256:
@@ -856,10 +982,8 @@ class SimServer:
                 if not ok:
                     self._text(link, M.MAV_SEVERITY_CRITICAL, why or "Arm: refused")
             elif p[0] == 0.0:
-                ok, why = v.disarm()
+                ok, why = v.disarm()        # refused in the air, without a text (as ArduPlane)
                 result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_FAILED
-                if not ok:
-                    self._text(link, M.MAV_SEVERITY_CRITICAL, why or "Disarm: refused")
         elif cmd == M.MAV_CMD_DO_SET_MODE:
             if math.isfinite(p[0]) and math.isfinite(p[1]) and int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 result = MAV_RESULT_ACCEPTED if self._set_mode(int(p[1])) else MAV_RESULT_FAILED
@@ -880,13 +1004,16 @@ class SimServer:
         elif cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
             result = self._set_interval(link, p)
         elif cmd == M.MAV_CMD_REQUEST_MESSAGE:
+            # ArduPlane: accepted for anything it can send, even when it has nothing to send now
             mid = int(p[0]) if math.isfinite(p[0]) and 0 <= p[0] < 2**24 else -1
+            known = mid in STREAMABLE or mid in ACCEPTED_NOT_SENT
             msg = self._build(mid) if mid in STREAMABLE else None
-            result = MAV_RESULT_ACCEPTED if msg is not None else MAV_RESULT_FAILED
-            self._ack(link, cmd, result, m)
+            self._ack(link, cmd, MAV_RESULT_ACCEPTED if known else MAV_RESULT_FAILED, m)
             if msg is not None:
                 link.send(msg)
             return
+        elif cmd == M.MAV_CMD_DO_CHANGE_SPEED:
+            result = self._change_speed(link, p)
         elif cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             self._ack(link, cmd, MAV_RESULT_ACCEPTED, m)
             link.send(self._build(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
@@ -895,8 +1022,8 @@ class SimServer:
             self._ack(link, cmd, MAV_RESULT_ACCEPTED, m)
             link.send(self._build(M.MAVLINK_MSG_ID_HOME_POSITION))
             return
-        elif cmd == M.MAV_CMD_DO_REPOSITION:
-            lat, lon = (p5 / 1e7, p6 / 1e7) if name == "COMMAND_INT" else (p5, p6)
+        elif cmd == M.MAV_CMD_DO_REPOSITION and name == "COMMAND_INT":   # ArduPlane: COMMAND_LONG unsupported
+            lat, lon = p5 / 1e7, p6 / 1e7
             change_mode = math.isfinite(p[1]) and int(p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
             if change_mode and int(v.mode) != MODE_GUIDED:
                 self._set_mode(MODE_GUIDED)
@@ -911,20 +1038,50 @@ class SimServer:
             log.debug("unsupported command %s", cmd)
         self._ack(link, cmd, result, m)
 
+    def _change_speed(self, link: _Link, p: list[float]) -> int:
+        """DO_CHANGE_SPEED as ArduPlane answers it: only in AUTO, GUIDED (and AVOID_ADSB); airspeed
+        (type 0) within AIRSPEED_MIN..MAX or -2 (back to cruise); ground speed (type 1) accepted."""
+        v = self.vehicle
+        if int(v.mode) not in (MODE_AUTO, MODE_GUIDED, MODE_AVOID_ADSB) or not all(map(math.isfinite, p[:2])):
+            return MAV_RESULT_FAILED
+        nav = getattr(v, "nav", None)
+        kind, speed = int(p[0]), p[1]
+        if kind == 0:
+            if speed == -2.0:
+                if nav is not None:
+                    nav.new_airspeed = None
+                return MAV_RESULT_ACCEPTED
+            lo = self.params.get("AIRSPEED_MIN") if "AIRSPEED_MIN" in self.params else 9.0
+            hi = self.params.get("AIRSPEED_MAX") if "AIRSPEED_MAX" in self.params else 30.0
+            if lo <= speed <= hi:
+                if nav is not None:
+                    nav.new_airspeed = float(speed)
+                self._text(link, M.MAV_SEVERITY_INFO, f"Set airspeed {int(speed)} m/s")
+                return MAV_RESULT_ACCEPTED
+            return MAV_RESULT_FAILED
+        if kind == 1:
+            # ArduPlane sets its minimum ground speed; the simulator does not model that limit
+            self._text(link, M.MAV_SEVERITY_INFO, f"Set groundspeed {int(speed)}")
+            return MAV_RESULT_ACCEPTED
+        return MAV_RESULT_FAILED
+
     def _set_interval(self, link: _Link, p: list[float]) -> int:
         if not all(math.isfinite(x) for x in p[:3]):
             return MAV_RESULT_DENIED
         if p[2] != 0:
             return MAV_RESULT_DENIED        # response target: only "the requester" (0) is supported
         mid, interval_us = int(p[0]), int(p[1])
-        if mid not in DEFAULT_STREAMS:
-            return MAV_RESULT_FAILED
+        if mid in ACCEPTED_NOT_SENT:
+            return MAV_RESULT_ACCEPTED
+        if mid not in STREAMABLE:
+            return MAV_RESULT_DENIED        # ArduPlane: DENIED for what it cannot send
         if interval_us == 0:
-            interval = DEFAULT_STREAMS[mid]
+            interval = DEFAULT_STREAMS.get(mid, 0.0)
         elif interval_us < 0:
             interval = 0.0                  # -1 (any negative): stop sending
         else:
             interval = min(60.0, max(0.001, interval_us / 1e6))
         link.intervals[mid] = interval
         link.next_due[mid] = self.sim_time_s + (interval if interval > 0 else 0.0)
+        link.next_min_due = self.sim_time_s
         return MAV_RESULT_ACCEPTED

@@ -105,10 +105,11 @@ def test_params_read_list_set(sim):
         assert pv.param_value == 120.0
         with sim.lock:
             assert sim.vehicle.params["WP_LOITER_RAD"] == 120.0
+        # ArduPlane ignores a NaN value and an unknown name without a word (measured): so does the simulator
         m.param_set_send("WP_LOITER_RAD", float("nan"))
-        assert wait_for(m, "STATUSTEXT", lambda t: "WP_LOITER_RAD" in t.text) is not None
         m.param_set_send("NO_SUCH_PARAM", 1.0)
-        assert wait_for(m, "STATUSTEXT", lambda t: "NO_SUCH_PARAM" in t.text) is not None
+        assert wait_for(m, "PARAM_VALUE", lambda p: p.param_id in ("WP_LOITER_RAD", "NO_SUCH_PARAM"),
+                        timeout_s=1.0) is None
         with sim.lock:
             assert sim.vehicle.params["WP_LOITER_RAD"] == 120.0 and "NO_SUCH_PARAM" not in sim.vehicle.params
         drain(m)
@@ -195,7 +196,7 @@ def test_interval_refusals_and_request_message(sim):
         ack = command(m, MAVLINK.MAV_CMD_SET_MESSAGE_INTERVAL, MAVLINK.MAVLINK_MSG_ID_ATTITUDE, 100_000, 1)
         assert ack.result == MAVLINK.MAV_RESULT_DENIED                 # param3 (response target) must be 0
         ack = command(m, MAVLINK.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 100_000)
-        assert ack.result == MAVLINK.MAV_RESULT_FAILED
+        assert ack.result == MAVLINK.MAV_RESULT_DENIED                 # ArduPlane: DENIED for what it cannot send
         ack = command(m, MAVLINK.MAV_CMD_REQUEST_MESSAGE, MAVLINK.MAVLINK_MSG_ID_HOME_POSITION)
         assert ack.result == MAVLINK.MAV_RESULT_ACCEPTED
         home = wait_for(m, "HOME_POSITION")
@@ -217,6 +218,8 @@ def test_telemetry_timestamps_are_sim_time(sim):
         assert 0 < st.time_boot_ms <= now_ms
         gps = wait_for(m, "GPS_RAW_INT")
         assert gps.fix_type >= 3 and gps.lat == pytest.approx(473977420, abs=10_000)
+        with sim.lock:
+            sim.vehicle.set_mode(5)          # ArduPlane sends no NAV_CONTROLLER_OUTPUT in MANUAL
         nav = wait_for(m, "NAV_CONTROLLER_OUTPUT")
         assert nav.wp_dist == 100
         sys_status = wait_for(m, "SYS_STATUS")
