@@ -27,6 +27,9 @@ def add_link_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def signing_key(args) -> Optional[str]:
+    """--signing-key, else $LOITERPATH_SIGNING_KEY (empty there: no signing); an empty option is bad input."""
+    if args.signing_key is not None and not args.signing_key:
+        raise InputError("--signing-key is empty: give 64 hex characters or a passphrase")
     key = args.signing_key if args.signing_key is not None else os.environ.get(SIGNING_ENV)
     return key or None
 

@@ -53,8 +53,11 @@ def _record(args):
 
     if not (args.duration > 0):
         raise InputError(f"--duration must be > 0 s, got {args.duration:g}")
+    try:
+        link = connect(args.connect)
+    except InputError as exc:  # a malformed connection string or a missing serial device
+        raise InputError(f"--connect {exc}" if str(exc).startswith(args.connect.split(",")[0]) else str(exc)) from None
     progress = TerminalProgress(quiet=args.quiet)
-    link = connect(args.connect)
     try:
         log = record_live(link, args.duration, tlog_path=args.save_tlog, progress=progress)
     finally:

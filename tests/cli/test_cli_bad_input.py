@@ -200,6 +200,10 @@ ROWS = [
     ("upload .geojson", ["upload", "{d}/m.geojson"] + LINK_OK, "holds no mission"),
     ("upload --retries x", ["upload", "{wpl}", "--retries", "x"] + LINK_OK, "--retries: invalid int value"),
     ("upload --baud 0", ["upload", "{wpl}", "--baud", "0"] + LINK_OK, "--baud must be a positive"),
+    ("upload --signing-key ''", ["upload", "{wpl}", "--signing-key", ""] + LINK_OK, "--signing-key is empty"),
+    ("download --signing-key ''", ["download", "-o", "{d}/o.plan", "--signing-key", ""] + LINK_OK,
+     "--signing-key is empty"),
+    ("fly --signing-key ''", FLY + ["--signing-key", ""] + LINK_OK[:2], "--signing-key is empty"),
     ("upload --timeout 0", ["upload", "{wpl}", "--connect", "udpin:127.0.0.1:0", "--timeout", "0"], "--timeout"),
     ("upload --timeout nan", ["upload", "{wpl}", "--connect", "udpin:127.0.0.1:0", "--timeout", "nan"], "--timeout"),
     # download
