@@ -13,6 +13,8 @@ from ._args import finite_floats
 
 EXAMPLE = """example:
   loiterpath sim --listen udpin:127.0.0.1:14550 --home 47.397742,8.545594,488 --speedup 20
+  loiterpath sim --out udpout:127.0.0.1:14550 --out udpout:127.0.0.1:14540
+    sends to QGroundControl (UDP 14550) and MAVSDK (UDP 14540), which then find it by themselves
   then, e.g.: mavproxy.py --master udpout:127.0.0.1:14550   (or pymavlink: mavutil.mavlink_connection(
   "udpout:127.0.0.1:14550")); tcp:127.0.0.1:5760 listens for TCP clients instead"""
 
@@ -24,7 +26,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "server on loopback, until Ctrl-C.",
         epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--listen", action="append", metavar="ADDR",
-                   help="udpin:127.0.0.1:PORT or tcp:127.0.0.1:PORT (repeatable; default udpin:127.0.0.1:14550)")
+                   help="udpin:127.0.0.1:PORT or tcp:127.0.0.1:PORT (repeatable; default udpin:127.0.0.1:14550 "
+                        "unless --out is given)")
+    p.add_argument("--out", action="append", default=[], metavar="ADDR",
+                   help="udpout:127.0.0.1:PORT: send heartbeats and telemetry there from the start, as ArduPilot "
+                        "SITL and MAVProxy --out do, and answer what comes back (repeatable)")
     p.add_argument("--home", default="47.397742,8.545594,488", metavar="LAT,LON,ALT",
                    help="home: latitude, longitude (degrees) and altitude (m AMSL)")
     p.add_argument("--speedup", type=float, default=20.0, help="sim seconds per real second (default 20)")
@@ -84,16 +90,25 @@ def run(args: argparse.Namespace) -> int:
     airborne = finite_floats(args.airborne, 4, "--airborne") if args.airborne else None
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         raise InputError(f"--speedup must be a positive number, got {args.speedup}")
-    listen = args.listen or ["udpin:127.0.0.1:14550"]
-    handle = start_simulator(listen=listen, home=home, speedup=args.speedup, seed=args.seed,
+    from ..sim import parse_out
+
+    for spec in args.out:
+        parse_out(spec)                     # bad --out: one line, exit 2, before anything starts
+    # with --out only, nothing listens: QGroundControl itself holds 14550
+    listen = args.listen or ([] if args.out else ["udpin:127.0.0.1:14550"])
+    handle = start_simulator(listen=listen, out=args.out, home=home, speedup=args.speedup, seed=args.seed,
                              params=_params(args.param) or None, wind_ms=wind_from(args.wind_from, args.wind_speed),
                              gust_ms=args.gust, gps_noise_m=args.gps_noise, airborne=airborne,
                              require_signing_key=signing_key(args.signing_key))
     tty = (not args.quiet) and sys.stdout.isatty()
     try:
         if not args.quiet:
-            print(f"loiterpath sim: listening on {', '.join(handle.connection_strings)} "
-                  f"(speedup {args.speedup:g}); Ctrl-C to stop", file=sys.stderr)
+            where = []
+            if handle.connection_strings:
+                where.append(f"listening on {', '.join(handle.connection_strings)}")
+            if args.out:
+                where.append(f"sending to {', '.join(args.out)}")
+            print(f"loiterpath sim: {'; '.join(where)} (speedup {args.speedup:g}); Ctrl-C to stop", file=sys.stderr)
         while handle.server.running:
             if tty:
                 _status(handle, sys.stdout)
