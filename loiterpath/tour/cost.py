@@ -1,0 +1,132 @@
+"""The true cost of a tour: the legs flown one after the other, each from where the last arrived.
+
+A tour visits loiters in ``order`` with circulations ``sigmas`` (+1 ccw, -1 cw). Leg 0 is the
+exact solver from the start pose to loiter order[0]. On loiter i the aircraft arrives at angle
+alpha_i, flies its turns (2 pi r_i T_i), flies on an arc s_i (rad) and departs tangentially at
+phi_i = alpha_i + sigma_i s_i; leg k is the exact solver from that departure pose to the next
+circle, which fixes the next arrival. s_i is the 1-D optimum of r_i s + leg length (0 when
+r_i >= turn radius: docs/tour.md). After the last loiter the tour holds there, or flies a last
+leg to a return circle. Length = legs + turns + arcs; it depends on consecutive legs, not on a
+matrix. Local frame x east, y north (m), math headings (rad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .circle_poses import TWO_PI, angle_of, tangent_poses
+from .legs import legs_after_arrival, solve_from_poses
+from .loiters import Loiter
+
+
+@dataclass(frozen=True)
+class ReturnTo:
+    """Where the tour ends when it returns: a loiter circle (``x_m``, ``y_m``, ``radius_m``) reached
+    in either direction (ArduPlane's RTL loiters at home)."""
+
+    x_m: float
+    y_m: float
+    radius_m: float
+
+
+def _arrays(loiters: Sequence[Loiter]):
+    cx = np.array([lo.x_m for lo in loiters])
+    cy = np.array([lo.y_m for lo in loiters])
+    r = np.array([lo.radius_m for lo in loiters])
+    turns_m = np.array([lo.turns_m for lo in loiters])
+    return cx, cy, r, turns_m
+
+
+def tour_lengths(start: Sequence[float], loiters: Sequence[Loiter], orders, sigmas, turn_radius_m: float,
+                 end: Optional[ReturnTo] = None) -> np.ndarray:
+    """True lengths (m) of many tours at once: ``orders`` (m, K) loiter indices, ``sigmas`` (m, K)
+    circulations, from the ``start`` pose (x, y, theta); K may be < len(loiters) (a partial tour,
+    then no return leg). Legs are solved in lockstep, one batch per position."""
+    orders = np.atleast_2d(np.asarray(orders, dtype=np.int64))
+    sigmas = np.atleast_2d(np.asarray(sigmas, dtype=float))
+    m, K = orders.shape
+    cx, cy, r, turns_m = _arrays(loiters)
+    rho = float(turn_radius_m)
+    total = np.zeros(m)
+    pose = np.tile(np.asarray(start, dtype=float), (m, 1))
+    length, _, arrival = solve_from_poses(pose, cx[orders[:, 0]], cy[orders[:, 0]], r[orders[:, 0]], rho, sigmas[:, 0])
+    total += length + turns_m[orders[:, 0]]
+    for k in range(1, K):
+        i, j = orders[:, k - 1], orders[:, k]
+        legs = legs_after_arrival(arrival, cx[i], cy[i], r[i], sigmas[:, k - 1], cx[j], cy[j], r[j], sigmas[:, k], rho)
+        s = np.mod(sigmas[:, k - 1] * (legs.departure - arrival), TWO_PI)
+        s = np.where(s > TWO_PI - 1e-9, 0.0, s)
+        total += r[i] * s + legs.length + turns_m[j]
+        arrival = legs.arrival
+    if end is not None and K == len(loiters):
+        i = orders[:, -1]
+        best = np.full(m, np.inf)
+        for sg in (1.0, -1.0):
+            legs = legs_after_arrival(arrival, cx[i], cy[i], r[i], sigmas[:, -1], end.x_m, end.y_m, end.radius_m, sg, rho)
+            s = np.mod(sigmas[:, -1] * (legs.departure - arrival), TWO_PI)
+            s = np.where(s > TWO_PI - 1e-9, 0.0, s)
+            best = np.minimum(best, r[i] * s + legs.length)
+        total += best
+    return total
+
+
+@dataclass(frozen=True)
+class Visit:
+    """One loiter of a flown tour: its index, circulation, arrival and departure angles (rad) and
+    the arc flown between them beyond the turns (m)."""
+
+    index: int
+    direction: str
+    arrival_rad: float
+    departure_rad: float
+    extra_arc_m: float
+
+
+def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: float,
+               end: Optional[ReturnTo] = None):
+    """The legs of one tour as :class:`~loiterpath.dubins.DubinsPath` (leg 0 from the start, then
+    one per loiter after the first, then the return leg if ``end``) and its :class:`Visit` list."""
+    from ..dubins import shortest_path_to_circle
+
+    cx, cy, r, _ = _arrays(loiters)
+    rho = float(turn_radius_m)
+    order = [int(v) for v in order]
+    sigmas = [float(v) for v in sigmas]
+    name = {1.0: "ccw", -1.0: "cw"}
+    paths = []
+    visits = []
+    pose = tuple(float(v) for v in start)
+    for k, (i, sg) in enumerate(zip(order, sigmas)):
+        p = shortest_path_to_circle(pose, (cx[i], cy[i]), r[i], rho, name[sg])
+        paths.append(p)
+        ex, ey, _ = p.end
+        alpha = float(angle_of(cx[i], cy[i], ex, ey))
+        if k + 1 < len(order):
+            j, sj = order[k + 1], sigmas[k + 1]
+            targets = [(cx[j], cy[j], r[j], sj)]
+        elif end is not None:
+            targets = [(end.x_m, end.y_m, end.radius_m, 1.0), (end.x_m, end.y_m, end.radius_m, -1.0)]
+        else:
+            targets = []
+        phi = alpha
+        if targets:
+            best = None
+            for tx, ty, tr, ts in targets:
+                legs = legs_after_arrival(alpha, cx[i], cy[i], r[i], sg, tx, ty, tr, ts, rho)
+                s = float(np.mod(sg * (legs.departure[0] - alpha), TWO_PI))
+                s = 0.0 if s > TWO_PI - 1e-9 else s
+                cost = r[i] * s + legs.length[0]
+                if best is None or cost < best[0]:
+                    best = (cost, float(legs.departure[0]), s)
+            _, phi, s = best
+        else:
+            s = 0.0
+        visits.append(Visit(index=i, direction=name[sg], arrival_rad=alpha, departure_rad=phi,
+                            extra_arc_m=float(r[i] * s)))
+        pose = tuple(float(v) for v in tangent_poses(cx[i], cy[i], r[i], phi, sg))
+    if end is not None and order:
+        paths.append(shortest_path_to_circle(pose, (end.x_m, end.y_m), end.radius_m, rho, "either"))
+    return tuple(paths), tuple(visits)

@@ -1,0 +1,102 @@
+"""``plan_tour``: the order, circulations and legs of a tour over loiters, in the local frame.
+
+Up to :data:`EXACT_MAX` loiters the order is the optimum of the true cost (branch and bound with a
+Held-Karp bound, :mod:`.search`); above, OR-Tools on the cost matrix (exact entries for the
+``neighbours`` nearest loiters), then local search on the true cost. Metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+from ..errors import InputError
+from .cost import ReturnTo, Visit, tour_lengths, tour_paths
+from .loiters import Loiter
+from .matrix import cost_matrix
+from .search import branch_and_bound, local_search, loiter_matrix, nearest_neighbour_order, routing_order, _viterbi
+
+#: Loiters up to which the order is solved exactly.
+EXACT_MAX = 12
+#: Exact matrix entries per loiter above EXACT_MAX (its nearest loiters).
+NEIGHBOURS = 10
+
+
+@dataclass(frozen=True)
+class TourResult:
+    """A planned tour: ``order`` (loiter indices), ``directions`` ("cw"/"ccw" each), ``length_m``
+    (true cost: legs + turns + extra arcs), ``paths`` (legs as DubinsPath, the first from the
+    start, the last to the return circle if any), ``visits``, ``lower_bound_m`` (the matrix optimum
+    where computed, else None), ``method`` and ``proven`` (the order is the true optimum)."""
+
+    order: tuple[int, ...]
+    directions: tuple[str, ...]
+    length_m: float
+    paths: tuple
+    visits: tuple[Visit, ...]
+    method: str
+    proven: bool
+    lower_bound_m: Optional[float] = None
+    plan_time_s: float = 0.0
+
+
+def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: float, *,
+              end: Optional[ReturnTo] = None, method: str = "auto", time_limit_s: Optional[float] = None,
+              neighbours: int = NEIGHBOURS) -> TourResult:
+    """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
+    ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
+    "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
+    the heuristic's budget (None: 0.2 s + 10 ms per loiter)."""
+    t0 = time.perf_counter()
+    loiters = list(loiters)
+    if not loiters:
+        raise InputError("a tour needs at least one loiter")
+    if not (isinstance(turn_radius_m, (int, float)) and math.isfinite(turn_radius_m) and turn_radius_m > 0):
+        raise InputError(f"turn_radius_m must be > 0, got {turn_radius_m!r}")
+    if len(start) != 3 or not all(math.isfinite(float(v)) for v in start):
+        raise InputError(f"start must be (x, y, theta), got {start!r}")
+    if method not in ("auto", "exact", "heuristic", "nearest"):
+        raise InputError(f"method must be auto, exact, heuristic or nearest, got {method!r}")
+    n = len(loiters)
+    if method == "auto":
+        method = "exact" if n <= EXACT_MAX else "heuristic"
+    rho = float(turn_radius_m)
+    lower = None
+    if method == "exact":
+        cm = cost_matrix(start, loiters, rho, end)
+        cost, order, sigmas, proven = branch_and_bound(start, loiters, cm, rho, end)
+        from .dp import held_karp
+        lower = held_karp(cm)[0] + sum(lo.turns_m for lo in loiters)
+    else:
+        cm = cost_matrix(start, loiters, rho, end, neighbours=None if n <= neighbours + 1 else neighbours,
+                         breakpoints=False)
+        if method == "nearest":
+            order = nearest_neighbour_order(cm, n)
+            sigmas = _viterbi(cm, order)
+            cost = float(tour_lengths(start, loiters, [order], [sigmas], rho, end)[0])
+        else:
+            budget = 0.2 + 0.01 * n if time_limit_s is None else float(time_limit_s)
+            M, st, en = loiter_matrix(cm, n)
+            try:
+                order = routing_order(M, st, en, 0.5 * budget)
+            except ImportError:  # OR-Tools not installed: the greedy order, then the local search
+                order = nearest_neighbour_order(cm, n)
+            sigmas = _viterbi(cm, order)
+            near = None
+            if n > neighbours + 1:
+                from .matrix import gap_between_circles
+                import numpy as np
+                g = gap_between_circles(loiters)
+                np.fill_diagonal(g, np.inf)
+                near = np.argsort(g, axis=1)[:, :neighbours]
+            cost, order, sigmas = local_search(start, loiters, order, sigmas, rho, end, neighbours=near,
+                                               time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
+        proven = False
+    paths, visits = tour_paths(start, loiters, order, sigmas, rho, end)
+    length = sum(p.length for p in paths) + sum(lo.turns_m for lo in loiters) + sum(v.extra_arc_m for v in visits)
+    name = {1.0: "ccw", -1.0: "cw"}
+    return TourResult(order=tuple(order), directions=tuple(name[s] for s in sigmas), length_m=float(length),
+                      paths=paths, visits=visits, method=method, proven=bool(proven), lower_bound_m=lower,
+                      plan_time_s=time.perf_counter() - t0)
