@@ -158,6 +158,22 @@ def start_arduplane(udp_port: Optional[int]) -> Target:
 
 
 # ----------------------------------------------------------------------------- mavsdk_server
+try:  # looked up here: a preexec_fn must not import (another thread may hold the import lock)
+    import ctypes
+
+    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):
+    _PRCTL = None
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child: SIGKILL it if the test process dies first, so that even a killed test run
+    leaves no mavsdk_server behind (Linux)."""
+    if _PRCTL is not None:
+        _PRCTL(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+
+
 def mavsdk_server_binary() -> Path:
     import mavsdk_grpc.bin
 
@@ -180,7 +196,8 @@ class MavsdkServer:
     def start(self, timeout_s: float = 30.0) -> "MavsdkServer":
         cmd = [str(mavsdk_server_binary()), "-p", "0"] + ([self.url] if self.url else [])
         self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, errors="replace")
+                                     stderr=subprocess.STDOUT, text=True, errors="replace",
+                                     preexec_fn=_die_with_parent)
         threading.Thread(target=self._read, daemon=True).start()
         if not self._found.wait(timeout_s):
             self.stop()

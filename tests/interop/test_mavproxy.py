@@ -36,8 +36,12 @@ class MavProxy:
                                    cwd=str(workdir), env=env, encoding="utf-8", codec_errors="replace",
                                    dimensions=(200, 400), echo=False, timeout=30)
         self.child.logfile_read = self.log
-        self.expect(r"Detected vehicle", 30.0)
-        self.expect(r"Received (\d+) parameters", 60.0)
+        try:
+            self.expect(r"Detected vehicle", 30.0)
+            self.expect(r"Received (\d+) parameters", 60.0)
+        except BaseException:
+            self.close()
+            raise
         self.connect_text = self.log.getvalue()
 
     def expect(self, pattern, timeout_s: float = 20.0, what: str = ""):
