@@ -84,6 +84,12 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             except ImportError:  # OR-Tools not installed: the greedy order, then the local search
                 order = nearest_neighbour_order(cm, n)
             sigmas = _viterbi(cm, order)
+            # the greedy order too: the better of the two (on the true cost) starts the local search
+            nn = nearest_neighbour_order(cm, n)
+            nn_sig = _viterbi(cm, nn)
+            both = tour_lengths(start, loiters, [order, nn], [sigmas, nn_sig], rho, end)
+            if both[1] < both[0]:
+                order, sigmas = nn, nn_sig
             near = None
             if n > neighbours + 1:
                 from .matrix import gap_between_circles

@@ -1,0 +1,114 @@
+"""Order and circulations: the dynamic programme against brute force over permutations, the exact
+search against brute force on the true cost, the heuristic's tour sane, the cost consistent."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from loiterpath.tour import Loiter, ReturnTo, cost_matrix, plan_tour, tour_lengths, tour_paths
+from loiterpath.tour.circle_poses import tangent_poses
+from loiterpath.tour.dp import held_karp
+from loiterpath.tour.search import branch_and_bound
+
+RHO = 50.0
+
+
+def field(seed: int, n: int, directions=("either",)) -> list[Loiter]:
+    rng = np.random.default_rng(seed)
+    side = 700.0 * math.sqrt(n)
+    return [Loiter(float(x), float(y), float(r), float(t), str(rng.choice(directions)), 100.0, f"s{i}")
+            for i, (x, y, r, t) in enumerate(zip(rng.uniform(-side, side, n), rng.uniform(-side, side, n),
+                                                  rng.uniform(70.0, 200.0, n), rng.integers(0, 3, n)))]
+
+
+def all_tours(loiters):
+    n = len(loiters)
+    orders, sigmas = [], []
+    for perm in itertools.permutations(range(n)):
+        for sg in itertools.product(*(loiters[i].sigmas for i in perm)):
+            orders.append(perm)
+            sigmas.append(sg)
+    return np.array(orders), np.array(sigmas)
+
+
+@settings(max_examples=5, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.booleans())
+def test_held_karp_equals_brute_force_on_the_matrix(seed, n, ret):
+    loiters = field(seed, n, ("cw", "ccw", "either"))
+    end = ReturnTo(0.0, 0.0, 80.0) if ret else None
+    cm = cost_matrix((0.0, 0.0, 0.3), loiters, RHO, end, breakpoints=False)
+    cost, seq = held_karp(cm)
+    state = {(int(i), float(s)): k for k, (i, s) in enumerate(zip(cm.sensor, cm.sigma))}
+    best = math.inf
+    for order, sg in zip(*all_tours(loiters)):
+        ks = [state[(int(i), float(s))] for i, s in zip(order, sg)]
+        c = cm.start[ks[0]] + sum(cm.leg[a, b] for a, b in zip(ks, ks[1:])) + cm.end[ks[-1]]
+        best = min(best, c)
+    assert cost == pytest.approx(best, rel=1e-12)
+    assert sorted(cm.sensor[seq]) == list(range(n))
+
+
+@settings(max_examples=5, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.booleans())
+def test_exact_search_equals_brute_force_on_the_true_cost(seed, n, ret):
+    loiters = field(seed, n, ("cw", "ccw", "either"))
+    end = ReturnTo(300.0, -200.0, 80.0) if ret else None
+    start = (-500.0, 100.0, 1.0)
+    cm = cost_matrix(start, loiters, RHO, end)
+    cost, order, sigmas, proven = branch_and_bound(start, loiters, cm, RHO, end)
+    orders, sg = all_tours(loiters)
+    brute = tour_lengths(start, loiters, orders, sg, RHO, end)
+    assert proven
+    assert cost == pytest.approx(float(brute.min()), rel=1e-12)
+    # the matrix optimum is a lower bound of the true one
+    assert held_karp(cm)[0] + sum(lo.turns_m for lo in loiters) <= cost * (1 + 1e-12)
+
+
+def test_tour_paths_chain_and_add_up():
+    loiters = field(7, 6, ("cw", "ccw", "either"))
+    end = ReturnTo(0.0, 0.0, 90.0)
+    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO, end=end)
+    assert res.proven and res.method == "exact"
+    assert sorted(res.order) == list(range(6))
+    assert res.lower_bound_m <= res.length_m
+    flown = tour_lengths((0.0, 0.0, 0.0), loiters, [res.order], [[1.0 if d == "ccw" else -1.0 for d in res.directions]],
+                         RHO, end)[0]
+    assert res.length_m == pytest.approx(float(flown), rel=1e-12)
+    assert len(res.paths) == 7
+    for k, v in enumerate(res.visits):
+        lo = loiters[v.index]
+        if lo.direction != "either":
+            assert v.direction == lo.direction
+        ex, ey, eth = res.paths[k].end  # each leg ends tangent on its loiter at the arrival angle
+        sg = 1.0 if v.direction == "ccw" else -1.0
+        want = tangent_poses(lo.x_m, lo.y_m, lo.radius_m, v.arrival_rad, sg)
+        assert math.hypot(ex - want[0], ey - want[1]) < 1e-6
+        assert math.cos(eth - want[2]) > 1 - 1e-9
+        nxt = res.paths[k + 1].start  # the next leg starts at the departure pose
+        dep = tangent_poses(lo.x_m, lo.y_m, lo.radius_m, v.departure_rad, sg)
+        assert math.hypot(nxt[0] - dep[0], nxt[1] - dep[1]) < 1e-6
+        assert v.extra_arc_m == 0.0 and v.departure_rad == v.arrival_rad  # r >= rho: leave at once
+
+
+def test_heuristic_tour_is_a_valid_tour_not_worse_than_nearest_neighbour():
+    loiters = field(3, 30)
+    h = plan_tour((0.0, 0.0, 0.0), loiters, RHO, method="heuristic", time_limit_s=0.5)
+    nn = plan_tour((0.0, 0.0, 0.0), loiters, RHO, method="nearest")
+    assert sorted(h.order) == list(range(30)) and sorted(nn.order) == list(range(30))
+    assert h.length_m <= nn.length_m
+
+
+def test_bad_input_is_refused():
+    from loiterpath.errors import InputError
+    with pytest.raises(InputError, match="direction"):
+        Loiter(0.0, 0.0, 100.0, 1, "sideways")
+    with pytest.raises(InputError, match="radius_m"):
+        Loiter(0.0, 0.0, -1.0)
+    with pytest.raises(InputError, match="at least one loiter"):
+        plan_tour((0.0, 0.0, 0.0), [], RHO)
