@@ -14,6 +14,7 @@ import sys
 import termios
 import threading
 import tty
+from typing import Optional
 
 import pytest
 
@@ -34,6 +35,7 @@ class PtyRadio:
     """Bytes between a pty (the serial port a GCS opens: :attr:`path`) and a TCP peer."""
 
     def __init__(self, port: int):
+        self.cut_after: Optional[int] = None  # bytes up after which the radio is pulled out
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)  # no echo or line editing before the client sets the port up
         self.path = os.ttyname(self.slave)
@@ -58,6 +60,10 @@ class PtyRadio:
                 if data:
                     self.sock.sendall(data)
                     self.bytes_up += len(data)
+                if self.cut_after is not None and self.bytes_up >= self.cut_after:
+                    os.close(self.master)  # from the bridge's own thread: at once, mid-stream
+                    self.master = None
+                    return
             if self.sock in r:
                 data = self.sock.recv(65536)
                 if not data:
@@ -78,8 +84,9 @@ class PtyRadio:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(5)
+        if self.master is not None:
+            os.close(self.master)
         self.sock.close()
-        os.close(self.master)
         os.close(self.slave)
 
 
@@ -122,6 +129,23 @@ def test_device_comma_baud_form(radio, tmp_path, capsys):
     assert main(["download", "--connect", f"{r.path},38400", "--timeout", "20", "--quiet", "-o", str(got)]) == 0
     assert r.baud() == termios.B38400
     assert read_mission(got).items  # at least the home item
+
+
+def test_radio_unplugged_mid_upload_is_reported_failed(radio, tmp_path, capsys):
+    _, r = radio
+    src = tmp_path / "mission.waypoints"
+    assert main(PLAN + ["-o", str(src)]) == 0
+    capsys.readouterr()
+
+    r.cut_after = 150  # the GCS heartbeat, MISSION_COUNT and a couple of the 7 items (~50 bytes each)
+    rc = main(["upload", str(src), "--connect", r.path, "--baud", "57600", "--timeout", "20", "--quiet"])
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert rc == 1, cap
+    assert "Traceback" not in cap.err and len(err.splitlines()) == 1, cap.err
+    # it says what became of the mission (stored item by item: it may be partial)
+    assert r.path in err and ("partial" in err or "may not be the one sent" in err), err
+    assert "uploaded" not in cap.out
 
 
 @pytest.mark.parametrize("command", ["upload", "download"])
