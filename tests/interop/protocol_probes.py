@@ -220,7 +220,7 @@ def probe_request_data_stream(client: Client) -> dict:
     return out
 
 
-def _read_param(client: Client, name: str, timeout_s: float = 2.0) -> Optional[dict]:
+def _read_param(client: Client, name: str, timeout_s: float = 1.5) -> Optional[dict]:
     client.mav.param_request_read_send(*client.target, name.encode(), -1)
     m = client.wait(lambda m: m.get_type() == "PARAM_VALUE" and param_id(m) == name, timeout_s)
     if m is None:
@@ -290,7 +290,7 @@ def probe_request_message(client: Client) -> dict:
         mark = client.mark()
         client.mav.command_long_send(*client.target, M.MAV_CMD_REQUEST_MESSAGE, 0, mid, 0, 0, 0, 0, 0, 0)
         ack = client.wait_type("COMMAND_ACK", 3.0, command=M.MAV_CMD_REQUEST_MESSAGE)
-        client.pump(0.2)
+        client.pump(0.15)
         got = any(m.get_msgId() == mid for m in client.since(mark))
         out[name] = {"result": None if ack is None else int(ack.result), "sent": got}
     return out
