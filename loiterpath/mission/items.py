@@ -148,7 +148,8 @@ def item_problem(item: MissionItem) -> Optional[tuple[str, str]]:
             return name, f"got {_shown(v)}, a {word} must be a number"
         if in_global and abs(v) > limit:
             return name, f"got {v!r}, must be -{limit:g}..{limit:g} degrees"
-        if abs(round(v * 1e7)) > INT32_MAX:
+        scaled = v * 1e7
+        if not math.isfinite(scaled) or abs(scaled) > INT32_MAX + 0.5 or abs(round(scaled)) > INT32_MAX:
             return name, f"got {v!r}, does not fit MISSION_ITEM_INT (|value| <= 214.748 degrees)"
     v = item.alt_m
     nav = 0 < item.command < NAV_COMMAND_END
