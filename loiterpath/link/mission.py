@@ -217,13 +217,37 @@ def _ap_param_diffs(s: MissionItem, g: MissionItem) -> list[str]:
     return out
 
 
+# How PX4 stores params 1-4 of an item with a position (src/modules/mavlink/mavlink_mission.cpp, read
+# to learn the rules): "keep" float32, "flag" 0/1 (> 0), "yaw" via radians wrapped to [0, 2 pi),
+# "drop" not stored (reads back 0). Items in MAV_FRAME_MISSION keep all numbers (DO_JUMP's integers).
+_PX4_POSITIONAL = {
+    MAV_CMD_NAV_WAYPOINT: ("keep", "keep", "drop", "yaw"),
+    MAV_CMD_NAV_LOITER_UNLIM: ("drop", "drop", "keep", "yaw"),
+    MAV_CMD_NAV_LOITER_TIME: ("keep", "flag", "keep", "flag"),
+    MAV_CMD_NAV_LAND: ("drop", "keep", "drop", "yaw"),
+    MAV_CMD_NAV_TAKEOFF: ("drop", "drop", "drop", "yaw"),
+    MAV_CMD_NAV_LOITER_TO_ALT: ("flag", "keep", "drop", "flag"),
+    84: ("drop", "drop", "drop", "yaw"),   # NAV_VTOL_TAKEOFF
+    85: ("drop", "drop", "drop", "yaw"),   # NAV_VTOL_LAND
+    MAV_CMD_NAV_LOITER_TURNS: ("keep", "keep", "keep", "flag"),   # refused by PX4; kept for old firmware
+}
+_POSITION_FRAMES = frozenset({0, 3, 5, 6})
+
+
 def _px4_param_diffs(s: MissionItem, g: MissionItem) -> list[str]:
     out = []
-    for i, (a, b) in enumerate(zip(s.params, g.params), start=1):
-        if s.command in (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME) and i == 4:
+    rules = _PX4_POSITIONAL.get(s.command, ("keep",) * 4) if s.frame in _POSITION_FRAMES else ("keep",) * 4
+    if s.command == MAV_CMD_DO_JUMP and s.frame not in _POSITION_FRAMES:
+        rules = ("int", "int", "keep", "keep")
+    for i, (a, b, rule) in enumerate(zip(s.params, g.params, rules), start=1):
+        if rule == "drop":      # not stored: reads back 0 (or as sent, on firmware that keeps it)
+            ok = b == 0.0 or _same_float(a, b)
+        elif rule == "flag":
             ok = (a > 0) == (b > 0)
-        elif s.command == MAV_CMD_NAV_WAYPOINT and i == 4 and math.isfinite(a) and math.isfinite(b):
-            ok = abs(((a - b) + 180.0) % 360.0 - 180.0) <= 1e-3  # yaw kept in radians on board
+        elif rule == "yaw" and math.isfinite(a) and math.isfinite(b):
+            ok = abs(((a - b) + 180.0) % 360.0 - 180.0) <= 1e-3
+        elif rule == "int":
+            ok = math.isfinite(a) and b == float(math.trunc(a))
         else:
             ok = _same_float(a, b)
         if not ok:

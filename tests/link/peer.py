@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
+import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
@@ -236,15 +237,51 @@ class Peer(threading.Thread):
                        x=m.x if loc else 0, y=m.y if loc else 0,
                        z=(int(m.z * 100) / 100.0) if loc else 0.0)
 
+    # ------------------------------------------------------------------ storage model (PX4)
+    # PX4's mission manager (src/modules/mavlink/mavlink_mission.cpp, read to learn the behaviour)
+    # turns an item with a position into named fields and back: only some params survive, flags
+    # become 0/1, yaw goes through radians wrapped to [0, 2 pi). Items in MAV_FRAME_MISSION keep
+    # all seven numbers. Downloads (MISSION_ITEM_INT) report the INT frames 5/6.
+    _PX4_POSITIONAL = {   # command -> what each of param1..4 becomes: keep, flag, yaw or 0
+        16: ("keep", "keep", 0, "yaw"), 17: (0, 0, "keep", "yaw"), 19: ("keep", "flag", "keep", "flag"),
+        21: (0, "keep", 0, "yaw"), 22: (0, 0, 0, "yaw"), 31: ("flag", "keep", 0, "flag"),
+        84: (0, 0, 0, "yaw"), 85: (0, 0, 0, "yaw")}
+    _PX4_MISSION_FRAME = frozenset({177, 178, 179, 189, 20, 93, 112, 114, 206, 214, 2000, 2001, 2500, 2501, 3000})
+
     @staticmethod
-    def _store_px4(m) -> tuple[int, Optional[dict]]:
-        if m.command == 18:
-            return 3, None
-        p4 = m.param4
-        if m.command in (19,):
-            p4 = 1.0 if p4 > 0 else 0.0
-        return 0, dict(command=m.command, frame=m.frame, p1=m.param1, p2=m.param2, p3=m.param3, p4=p4,
-                       x=m.x, y=m.y, z=m.z)
+    def _px4_yaw(deg: float) -> float:
+        if not math.isfinite(deg):
+            return deg
+        rad = math.radians(float(np.float32(deg))) % (2.0 * math.pi)
+        return float(np.float32(math.degrees(float(np.float32(rad)))))
+
+    @classmethod
+    def _store_px4(cls, m) -> tuple[int, Optional[dict]]:
+        p = [m.param1, m.param2, m.param3, m.param4]
+        if m.frame in (0, 3, 5, 6):
+            rule = cls._PX4_POSITIONAL.get(m.command)
+            if rule is None:
+                return 3, None                      # e.g. NAV_LOITER_TURNS: UNSUPPORTED
+            q = []
+            for v, r in zip(p, rule):
+                if r == "keep":
+                    q.append(float(np.float32(v)))
+                elif r == "flag":
+                    q.append(1.0 if v > 0 else 0.0)
+                elif r == "yaw":
+                    q.append(cls._px4_yaw(v))
+                else:
+                    q.append(0.0)
+            frame = 6 if m.frame in (3, 6) else 5
+            return 0, dict(command=m.command, frame=frame, p1=q[0], p2=q[1], p3=q[2], p4=q[3],
+                           x=m.x, y=m.y, z=float(np.float32(m.z)))
+        if m.frame == 2:
+            if m.command not in cls._PX4_MISSION_FRAME:
+                return 3, None
+            if m.command == 177:                    # jump target and repeat count are integers
+                p = [float(int(p[0])), float(int(p[1])), p[2], p[3]]
+            return 0, dict(command=m.command, frame=2, p1=p[0], p2=p[1], p3=p[2], p4=p[3], x=m.x, y=m.y, z=m.z)
+        return 2, None                              # UNSUPPORTED_FRAME
 
     # ------------------------------------------------------------------ mission protocol
     def _request(self, seq: int) -> None:
