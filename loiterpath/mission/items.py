@@ -149,7 +149,7 @@ def item_problem(item: MissionItem) -> Optional[tuple[str, str]]:
         if in_global and abs(v) > limit:
             return name, f"got {v!r}, must be -{limit:g}..{limit:g} degrees"
         scaled = v * 1e7
-        if not math.isfinite(scaled) or abs(scaled) > INT32_MAX + 0.5 or abs(round(scaled)) > INT32_MAX:
+        if not math.isfinite(scaled) or abs(scaled) > INT32_MAX + 1 or not -INT32_MAX - 1 <= round(scaled) <= INT32_MAX:
             return name, f"got {v!r}, does not fit MISSION_ITEM_INT (|value| <= 214.748 degrees)"
     v = item.alt_m
     nav = 0 < item.command < NAV_COMMAND_END
