@@ -361,7 +361,8 @@ def run_demo(out_dir: str | Path = "loiterpath-demo", *, arduplane: Optional[str
                                       depart_lead_wall_s=float(kw["state_window_s"]) + 0.05)
                 res = fly_to_sensor(link, sensor_lat=sensor_lat, sensor_lon=sensor_lon, radius_m=radius_m,
                                     loiter_alt_m=loiter_alt_m, direction=direction, turns=int(turns),
-                                    wind_ms=wind, progress=progress, record_tlog=out / "track.tlog",
+                                    wind_ms=wind if arduplane is None else None, progress=progress,
+                                    record_tlog=out / "track.tlog",
                                     check=True, until="turns", **kw)
             finally:
                 flight_rec.close()

@@ -14,10 +14,11 @@ from ._link_args import add_link_arguments, vehicle_session
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "fly", help="plan from the aircraft's predicted pose, upload, verify, fly to the sensor and check",
-        description="Read the aircraft's state, predict its pose when the new mission becomes active "
-                    "(measured link latency), plan the shortest flyable path to the loiter circle, upload "
-                    "and verify it, switch to AUTO, follow until the loiter is captured, record the track "
-                    "and check it.",
+        description="Read the aircraft's fresh state and the autopilot's wind, choose a hand-over moment "
+                    "far enough ahead to cover the measured upload + verify time, plan the shortest flyable "
+                    "path from the pose the aircraft will have then, upload and verify it while the aircraft "
+                    "flies on undisturbed, switch at that moment, follow until the loiter is captured, "
+                    "record the track and check it.",
         epilog="example: loiterpath fly --connect udpin:127.0.0.1:14550 --sensor -35.35,149.17 "
                "--radius 120 --alt 100 --direction cw --turns 2 --out flight1")
     add_link_arguments(p)
@@ -30,7 +31,8 @@ def register(subparsers) -> None:
     p.add_argument("--turns", type=float, default=1.0, metavar="N", help="turns of the loiter (default 1)")
     p.add_argument("--turn-radius", type=float, default=None, metavar="M",
                    help="path turn radius (m); default from the vehicle's roll limit and cruise airspeed")
-    p.add_argument("--wind", default="0,0", metavar="E,N", help="wind velocity east,north (m/s) to plan for")
+    p.add_argument("--wind", default=None, metavar="E,N",
+                   help="wind velocity east,north (m/s) to plan for (default: the autopilot's own estimate)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="folder for the plan, mission files, track (.tlog) and report (created if needed)")
     p.add_argument("--until", choices=("capture", "turns"), default="turns",
@@ -38,11 +40,11 @@ def register(subparsers) -> None:
     p.add_argument("--capture-timeout", type=float, default=None, metavar="S",
                    help="vehicle seconds to wait for the capture (default max(60, 3 x planned time))")
     p.add_argument("--latency", type=float, default=None, metavar="S",
-                   help="use this upload+switch latency (s, e.g. a previous run's) instead of measuring")
+                   help="plan the hand-over moment this far ahead for the upload + verify (s) instead of "
+                        "measuring the link")
     p.add_argument("--calibration", choices=("auto", "upload", "download", "probe"), default="auto",
-                   help="how the upload time is measured before the real upload: a calibration upload of a "
-                        "draft plan, a timed download of the vehicle's mission, round-trip probes only, or "
-                        "auto (upload unless the vehicle is in AUTO, then download; the default)")
+                   help="how the link is timed before the upload: a timed download of the vehicle's mission "
+                        "(auto, download, upload: the default) or round-trip probes only")
     p.add_argument("--no-check", action="store_true", help="do not run the track checker")
     p.set_defaults(func=run)
 
@@ -60,11 +62,13 @@ def run(args) -> int:
         raise InputError(f"--radius must be > 0 m, got {args.radius:g}")
     if args.turns < 0:
         raise InputError(f"--turns must be >= 0, got {args.turns:g}")
-    try:
-        wind = comma_floats(args.wind)
-        assert len(wind) == 2 and all(math.isfinite(v) for v in wind)
-    except (ValueError, AssertionError):
-        raise InputError(f"--wind must be E,N in m/s, got {args.wind!r}") from None
+    wind = None
+    if args.wind is not None:
+        try:
+            wind = comma_floats(args.wind)
+            assert len(wind) == 2 and all(math.isfinite(v) for v in wind)
+        except (ValueError, AssertionError):
+            raise InputError(f"--wind must be E,N in m/s, got {args.wind!r}") from None
     out = Path(args.out) if args.out else None
     if out is not None:
         if out.exists() and not out.is_dir():
@@ -90,10 +94,14 @@ def run(args) -> int:
     print(f"plan: {plan.path.word} {plan.expected_length_m:.0f} m, {plan.direction} circle "
           f"R {plan.circle_radius_m:.1f} m (commanded {plan.commanded_radius_m:g} m), "
           f"{len(plan.mission.items)} items, expected {plan.expected_time_s:.0f} s")
-    err = f", start {res.prediction_error_m:.1f} m from the prediction" if res.prediction_error_m is not None else ""
     how = res.latency.source if res.latency.source == "given" else f"{res.latency.source}, {res.latency.calibration}"
-    print(f"latency: predicted {res.latency.total_s:.3f} s ({how}), actual "
-          f"{res.actual_latency_s:.3f} s{err}; upload {up.upload_s:.2f} s + verify {up.verify_s:.2f} s (verified)")
+    print(f"hand-over: moment {res.latency.total_s:.3f} s after the state ({how}), switched "
+          f"{res.actual_latency_s:.3f} s after it; upload {up.upload_s:.2f} s + verify {up.verify_s:.2f} s "
+          f"(verified), {res.replans} re-plan(s)")
+    if res.start_error is not None:
+        e = res.start_error
+        print(f"start: {e.distance_m:.1f} m from the plan's start when the mission became active "
+              f"({e.along_m:+.1f} m along, {e.cross_m:+.1f} m across)")
     if res.captured:
         print(f"loiter captured {res.capture_vehicle_s:.1f} s after the mission started")
     else:

@@ -168,6 +168,27 @@ def request_telemetry(link: Link, hz: float = 10.0) -> list[str]:
 
 
 # ----------------------------------------------------------------------------- parameters
+def set_param(link: Link, name: str, value: float, *, timeout_s: float = 0.5, retries: int = 3) -> float:
+    """Set a parameter (PARAM_SET) and return the value the vehicle echoes in PARAM_VALUE (as it
+    stores it: an integer parameter is truncated). :class:`Timeout` when it never answers."""
+    if not name or len(name) > 16:
+        raise InputError(f"parameter name {name!r} must be 1..16 characters")
+    if not math.isfinite(value):
+        raise InputError(f"parameter {name}: value must be finite, got {value!r}")
+    for _ in range(retries + 1):
+        link.send(link.mav.param_set_encode(link.target_system, link.target_component, name.encode("ascii"),
+                                            float(value), MAVLINK.MAV_PARAM_TYPE_REAL32))
+        msg = link.recv_match("PARAM_VALUE", timeout_s, condition=lambda m: _param_id(m) == name)
+        if msg is not None:
+            return float(msg.param_value)
+    raise Timeout(f"no PARAM_VALUE for {name} after {retries + 1} PARAM_SET")
+
+
+def _param_id(msg) -> str:
+    pid = msg.param_id if isinstance(msg.param_id, str) else bytes(msg.param_id).decode("ascii", "replace")
+    return pid.rstrip("\x00")
+
+
 def read_params(link: Link, names: Iterable[str], *, timeout_s: float = 0.5,
                 retries: int = 3) -> dict[str, float]:
     """Read parameters with PARAM_REQUEST_READ; returns those the vehicle answered (others absent).
@@ -192,8 +213,7 @@ def read_params(link: Link, names: Iterable[str], *, timeout_s: float = 0.5,
             msg = link.recv_match("PARAM_VALUE", max(deadline - time.monotonic(), 0.0))
             if msg is None:
                 break
-            pid = msg.param_id if isinstance(msg.param_id, str) else bytes(msg.param_id).decode("ascii", "replace")
-            pid = pid.rstrip("\x00")
+            pid = _param_id(msg)
             if pid in wanted:
                 got[pid] = float(msg.param_value)
     return got
@@ -256,6 +276,7 @@ def read_flight_params(link: Link, *, timeout_s: float = 0.5, retries: int = 3) 
 
 
 __all__ = [
+    "set_param",
     "ARDUPLANE_MODES", "PX4_MODES", "FlightParams", "ModeChange", "arm", "disarm", "set_mode", "mode_name",
     "mode_number", "px4_custom_mode", "request_message_interval", "request_telemetry", "read_params",
     "read_flight_params", "MAV_RESULT_ACCEPTED",

@@ -1,0 +1,148 @@
+"""Hand over: a mission that changes nothing until the switch, and the switch at the chosen moment.
+
+- **Keep the running hold.** ArduPlane flies its active nav command from a cached copy, so an
+  upload in AUTO does not disturb it; still, the new mission keeps that hold at the index the
+  vehicle is on (the running mission's items up to it, then the plan), so that anything that
+  re-reads the current item (a mode change back into AUTO resumes it) finds the same hold. The
+  switch is then DO_SET_MISSION_CURRENT to the item after it. A vehicle in GUIDED, LOITER or any
+  other mode (PX4: HOLD) is not flying the mission: the upload changes nothing, the current item
+  is set beforehand and the switch is the mode change to AUTO (PX4: MISSION).
+- **Switch at the moment.** The command leaves ``uplink_s`` (half the command round trip) before
+  the moment, by the vehicle clock. The vehicle acts on it about half way through its round trip:
+  that is the activation taken to measure where the aircraft really started.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Optional, Sequence
+
+from ..geo import WGS84
+from ..mission.items import Mission
+from .observe import VehicleClock
+
+#: commands a vehicle can be holding on: loiter unlimited, turns, time
+HOLD_COMMANDS = (17, 18, 19)
+
+
+@dataclass(frozen=True)
+class MissionForHandover:
+    """The mission to upload and the item the switch makes current."""
+
+    mission: Mission
+    first_seq: int
+    kept_items: int  # items of the running mission kept in front of the plan (0: none)
+
+
+def keep_running_hold(plan_mission: Mission, current: Optional[Mission], current_seq: Optional[int],
+                      in_auto: bool) -> MissionForHandover:
+    """``plan_mission`` behind the running mission's items up to its current hold, when the vehicle
+    is in AUTO on a hold item; else ``plan_mission`` as it is."""
+    first = 1 if plan_mission.has_home else 0
+    if not in_auto or current is None or current_seq is None:
+        return MissionForHandover(plan_mission, first, 0)
+    items = current.items
+    if not (first <= current_seq < len(items)) or items[current_seq].command not in HOLD_COMMANDS:
+        return MissionForHandover(plan_mission, first, 0)
+    kept = tuple(items[: current_seq + 1])
+    tail = plan_mission.items[1:] if plan_mission.has_home else plan_mission.items
+    merged = Mission(kept + tuple(tail), autopilot=plan_mission.autopilot)
+    return MissionForHandover(merged, current_seq + 1, current_seq + 1 - first)
+
+
+@dataclass(frozen=True)
+class Switch:
+    """When the switch went out and was acknowledged (wall s) and when the vehicle acted on it
+    (wall and vehicle s); ``waited_s`` is how long the verified mission waited for the moment."""
+
+    sent_s: float
+    acked_s: float
+    active_wall_s: float
+    active_vehicle_s: float
+    waited_s: float
+    via: str  # "set current" or "mode"
+
+
+def send_time(moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> float:
+    """Wall time to send the switch so that it arrives at ``moment_vehicle_s``."""
+    return clock.wall_at(moment_vehicle_s) - uplink_s
+
+
+def wait_until(link, wall_s: float) -> float:
+    """Keep reading the link (so telemetry and the recorder go on) until ``wall_s``; returns the wait.
+    The last few milliseconds are slept, not polled, for a sharper send time."""
+    t0 = time.monotonic()
+    while True:
+        left = wall_s - time.monotonic()
+        if left <= 0:
+            break
+        if left > 0.02:
+            link.recv(min(left - 0.01, 0.05))
+        else:
+            time.sleep(left)
+    return time.monotonic() - t0
+
+
+#: copies of the switch command sent back to back: a lost one would wait a whole retry timeout,
+#: and both commands are idempotent (ArduPlane ignores a change to the mode it is in)
+SWITCH_COPIES = 2
+
+
+def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, retries: int = 3) -> Switch:
+    """Send the switch (set current in AUTO, else the mode change to AUTO) and time it."""
+    from ..link import mission as lmission
+    from ..link.command import send_command
+    from ..link.vehicle import MAV_CMD_DO_SET_MODE, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode_number, set_mode
+    from ..mission.items import MAV_CMD_DO_SET_MISSION_CURRENT
+
+    t_sent = time.monotonic()
+    if in_auto:
+        for _ in range(SWITCH_COPIES - 1):
+            send_command(link, MAV_CMD_DO_SET_MISSION_CURRENT, (first_seq,))
+        lmission.set_current(link, first_seq, retries=retries)
+        t_ack = time.monotonic()
+        via = "set current"
+    else:
+        _, (p2, p3) = mode_number(link, "AUTO")
+        for _ in range(SWITCH_COPIES - 1):
+            send_command(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3))
+        change = set_mode(link, "AUTO")
+        t_ack = change.acked_s
+        via = "mode"
+    active = 0.5 * (t_sent + t_ack)
+    return Switch(sent_s=t_sent, acked_s=t_ack, active_wall_s=active, active_vehicle_s=clock.vehicle_at(active),
+                  waited_s=0.0, via=via)
+
+
+def position_at(samples: Sequence[Any], vehicle_s: float) -> Optional[tuple[float, float]]:
+    """(lat, lon) interpolated along the samples at vehicle time ``vehicle_s``; None outside them."""
+    for a, b in zip(samples, samples[1:]):
+        if a.time_s <= vehicle_s <= b.time_s:
+            span = b.time_s - a.time_s
+            f = 0.0 if span <= 0 else (vehicle_s - a.time_s) / span
+            az, _, d = WGS84.inv(a.lon_deg, a.lat_deg, b.lon_deg, b.lat_deg)
+            lon, lat, _ = WGS84.fwd(a.lon_deg, a.lat_deg, az, d * f) if d > 0 else (a.lon_deg, a.lat_deg, 0)
+            return float(lat), float(lon)
+    return None
+
+
+@dataclass(frozen=True)
+class StartError:
+    """Where the aircraft was when the new mission became active, against the plan's start (m):
+    the distance, and its along-track part (+: the aircraft was already past the start)."""
+
+    distance_m: float
+    along_m: float
+    cross_m: float
+
+
+def start_error(samples: Sequence[Any], active_vehicle_s: float, start_lat: float, start_lon: float,
+                start_heading_deg: float) -> Optional[StartError]:
+    pos = position_at(samples, active_vehicle_s)
+    if pos is None:
+        return None
+    az, _, d = WGS84.inv(start_lon, start_lat, pos[1], pos[0])
+    rel = math.radians(az - start_heading_deg)
+    return StartError(distance_m=float(d), along_m=float(d * math.cos(rel)), cross_m=float(d * math.sin(rel)))
