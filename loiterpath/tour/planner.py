@@ -42,13 +42,24 @@ class TourResult:
     plan_time_s: float = 0.0
 
 
+def _centre_order(start, loiters, end, time_limit_s: float) -> list[int]:
+    """OR-Tools' open tour over the loiter centres by straight-line distance."""
+    import numpy as np
+
+    c = np.array([[lo.x_m, lo.y_m] for lo in loiters])
+    D = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+    st = np.hypot(c[:, 0] - start[0], c[:, 1] - start[1])
+    en = np.zeros(len(loiters)) if end is None else np.hypot(c[:, 0] - end.x_m, c[:, 1] - end.y_m)
+    return routing_order(D, st, en, time_limit_s)
+
+
 def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: float, *,
               end: Optional[ReturnTo] = None, method: str = "auto", time_limit_s: Optional[float] = None,
               neighbours: int = NEIGHBOURS) -> TourResult:
     """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
     ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
     "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
-    the heuristic's budget (None: 0.2 s + 10 ms per loiter)."""
+    the heuristic's budget from the start of planning (None: 0.1 s + 5 ms per loiter)."""
     t0 = time.perf_counter()
     loiters = list(loiters)
     if not loiters:
@@ -77,19 +88,21 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             sigmas = _viterbi(cm, order)
             cost = float(tour_lengths(start, loiters, [order], [sigmas], rho, end)[0])
         else:
-            budget = 0.2 + 0.01 * n if time_limit_s is None else float(time_limit_s)
+            budget = 0.1 + 0.005 * n if time_limit_s is None else float(time_limit_s)
             M, st, en = loiter_matrix(cm, n)
+            starts = [nearest_neighbour_order(cm, n)]
             try:
-                order = routing_order(M, st, en, 0.5 * budget)
+                starts.append(routing_order(M, st, en, 0.35 * budget))
+                # the order of the centres (a different view of the same field: the matrix's
+                # estimated entries can mislead the solver where the true legs are short)
+                starts.append(_centre_order(start, loiters, end, 0.15 * budget))
             except ImportError:  # OR-Tools not installed: the greedy order, then the local search
-                order = nearest_neighbour_order(cm, n)
-            sigmas = _viterbi(cm, order)
-            # the greedy order too: the better of the two (on the true cost) starts the local search
-            nn = nearest_neighbour_order(cm, n)
-            nn_sig = _viterbi(cm, nn)
-            both = tour_lengths(start, loiters, [order, nn], [sigmas, nn_sig], rho, end)
-            if both[1] < both[0]:
-                order, sigmas = nn, nn_sig
+                pass
+            sigs = [_viterbi(cm, o) for o in starts]
+            # the best start on the true cost goes into the local search
+            vals = tour_lengths(start, loiters, starts, sigs, rho, end)
+            k = int(vals.argmin())
+            order, sigmas = starts[k], sigs[k]
             near = None
             if n > neighbours + 1:
                 from .matrix import gap_between_circles
