@@ -9,6 +9,7 @@ SITL probed in the same run. Tolerances are per probe; the differences left on p
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import random
@@ -50,12 +51,39 @@ def _run(connect: str, first_heartbeat=None) -> dict:
     return obs
 
 
-@pytest.fixture(scope="module")
-def sim_obs() -> dict:
+def _once_per_run(request, tmp_path_factory, name: str, compute) -> dict:
+    """``compute()`` once per test run, even when xdist spreads this module's tests over workers
+    (they share the result through a file, under a lock); always a JSON round trip."""
+    workerinput = getattr(request.config, "workerinput", None)
+    if workerinput is None:
+        return json.loads(json.dumps(compute()))
+    root = tmp_path_factory.getbasetemp().parent / f"protocol-probes-{workerinput['testrunuid']}"
+    root.mkdir(exist_ok=True)
+    data = root / f"{name}.json"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not data.exists():
+            try:
+                obs = compute()
+            except pytest.skip.Exception as exc:
+                obs = {"skip": str(exc.msg)}
+            data.write_text(json.dumps(obs))
+        obs = json.loads(data.read_text())
+    if "skip" in obs:
+        pytest.skip(obs["skip"])
+    return obs
+
+
+def _probe_simulator() -> dict:
     from loiterpath.sim import start_simulator
 
     with start_simulator(listen="tcp:127.0.0.1:0", home=CMAC, speedup=20) as sim:
         return _run(sim.connection_string)
+
+
+@pytest.fixture(scope="module")
+def sim_obs(request, tmp_path_factory) -> dict:
+    return _once_per_run(request, tmp_path_factory, "simulator", _probe_simulator)
 
 
 def _free_instance() -> int:
@@ -75,7 +103,11 @@ def _free_instance() -> int:
 
 
 @pytest.fixture(scope="module")
-def live_obs() -> dict:
+def live_obs(request, tmp_path_factory) -> dict:
+    return _once_per_run(request, tmp_path_factory, "arduplane", _probe_arduplane)
+
+
+def _probe_arduplane() -> dict:
     from loiterpath.sim.arduplane import ArduPlaneSITL, find_arduplane
 
     path = find_arduplane()
