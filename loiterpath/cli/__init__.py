@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 from ..errors import InputError, OperationError
 
 # Sub-command modules, in the order --help lists them. A module not present yet is skipped.
-COMMANDS = ("demo", "solve", "plan", "upload", "download", "fly", "sim", "check", "calibrate")
+COMMANDS = ("demo", "solve", "plan", "tour", "upload", "download", "fly", "sim", "check", "calibrate")
 
 
 #: What argparse must read as a value, not an option: anything starting "-digit" or "-.digit", so
