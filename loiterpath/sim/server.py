@@ -40,7 +40,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 from ..errors import InputError, OperationError
 from . import streams
 from .mission_store import MissionStore, Outgoing
-from .params import INDEX_BY_NAME, ParamTable
+from .params import INDEX_BY_NAME, ParamTable, param_type
 
 log = logging.getLogger(__name__)
 
@@ -49,7 +49,6 @@ MODE_MANUAL, MODE_CIRCLE, MODE_STABILIZE, MODE_TRAINING, MODE_ACRO = 0, 1, 2, 3,
 MODE_FBWA, MODE_FBWB, MODE_CRUISE, MODE_AUTOTUNE = 5, 6, 7, 8
 MODE_AUTO, MODE_RTL, MODE_LOITER, MODE_TAKEOFF, MODE_AVOID_ADSB, MODE_GUIDED = 10, 11, 12, 13, 14, 15
 _GUIDED_LIKE = {MODE_AUTO, MODE_RTL, MODE_LOITER, MODE_TAKEOFF, MODE_AVOID_ADSB, MODE_GUIDED, MODE_CIRCLE}
-_MANUAL_LIKE = {MODE_MANUAL, MODE_TRAINING, MODE_ACRO}
 
 M = mav2  # constants
 MAV_RESULT_ACCEPTED = M.MAV_RESULT_ACCEPTED
@@ -809,8 +808,6 @@ class SimServer:
         return self.params.names()
 
     def _param_msg(self, name: str, index: int, count: int) -> Any:
-        from .params import param_type
-
         return mav2.MAVLink_param_value_message(name.encode("ascii", "replace")[:16], self.params.get(name),
                                                 param_type(name), count, index)
 

@@ -44,8 +44,6 @@ DEFAULT_STREAMS: dict[int, float] = {ID["HEARTBEAT"]: 1.0, **{mid: 1.0 for g in 
 #: Sent without a stream: the vehicle's own TIMESYNC request, and home while it is being (re)set.
 TIMESYNC_INTERVAL_S = 10.0
 HOME_INTERVAL_DISARMED_S = 6.0
-#: Messages that only go out in some states (ArduPlane: NAV_CONTROLLER_OUTPUT and the position
-#: target only outside MANUAL-like modes / with a target).
 #: What SET_MESSAGE_INTERVAL and REQUEST_MESSAGE accept (ArduPlane: anything it can send).
 SENDABLE = frozenset(DEFAULT_STREAMS) | {ID["HOME_POSITION"], ID["GPS_GLOBAL_ORIGIN"], ID["EXTENDED_SYS_STATE"],
                                          ID["AUTOPILOT_VERSION"], ID["FLIGHT_INFORMATION"]}
