@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from ..errors import InputError
-from .plan import _latlon, _latlonalt
+from .plan import _cli_names, _latlon, _latlonalt
 
 EXAMPLE = """\
 example:
@@ -55,21 +56,31 @@ def run(args) -> int:
     from ..tour.export import write_tour
     from ..tour.sensors_csv import read_sensors
     from ..files import check_output_path
+    from ..geo import check_lat_lon
 
     for out in args.output:
         check_output_path(out)
     if args.turn_radius is None and (args.airspeed is None or args.bank_limit is None):
         raise InputError("give --turn-radius, or --airspeed and --bank-limit")
+    if not math.isfinite(args.alt):
+        raise InputError(f"--alt must be finite, got {args.alt}")
     sensors = read_sensors(args.sensors, args.alt)
     ret = None
     if args.end == "return":
+        if args.return_to:
+            check_lat_lon(*args.return_to, "--return-to")
+        if not (math.isfinite(args.return_radius) and args.return_radius > 0):
+            raise InputError(f"--return-radius must be > 0 m, got {args.return_radius}")
         lat, lon = args.return_to if args.return_to else args.start[:2]
         ret = (lat, lon, args.return_radius)
-    tour = make_tour_plan(start_lat=args.start[0], start_lon=args.start[1], start_alt_m=args.start[2],
-                          heading_deg=args.heading, sensors=sensors, turn_radius_m=args.turn_radius,
-                          airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, end=args.end, return_to=ret,
-                          autopilot=args.autopilot, encoding=args.encoding,
-                          home=args.home, method=args.method)
+    try:
+        tour = make_tour_plan(start_lat=args.start[0], start_lon=args.start[1], start_alt_m=args.start[2],
+                              heading_deg=args.heading, sensors=sensors, turn_radius_m=args.turn_radius,
+                              airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, end=args.end,
+                              return_to=ret, autopilot=args.autopilot, encoding=args.encoding,
+                              home=args.home, method=args.method)
+    except InputError as exc:  # name the options, not the library's arguments
+        raise InputError(_cli_names(str(exc))) from None
     written = write_tour(tour, args.output) if args.output else []
     if not args.quiet:
         print(f"tour of {len(tour.order)} sensors: {tour.length_m:,.0f} m, about {tour.time_s:.0f} s at "

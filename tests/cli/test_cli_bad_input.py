@@ -21,6 +21,9 @@ from loiterpath.cli import main
 PLAN = ["plan", "--from", "-35.3550,149.1500,100", "--heading", "90", "--airspeed", "22", "--bank-limit", "65",
         "--sensor", "-35.363262,149.175237", "--radius", "120", "--alt", "120", "--home",
         "-35.363262,149.165237,584"]
+TOUR = ["tour", "--from", "-35.3632,149.1652,120", "--heading", "250", "--airspeed", "22", "--bank-limit", "45",
+        "--home", "-35.363262,149.165237,584", "--sensors", "{d}/s.csv", "-o", "{d}/t.plan"]
+SENSORS = "lat,lon,radius_m,turns,direction,alt_m\n-35.352,149.178,150,2,ccw,100\n-35.360,149.190,150,1,either,120\n"
 FLY = ["fly", "--sensor", "-35.35,149.18", "--radius", "150", "--alt", "100", "--timeout", "0.5"]
 LINK_OK = ["--connect", "udpin:127.0.0.1:0", "--timeout", "0.5"]
 
@@ -238,6 +241,16 @@ ROWS = [
      "--transit-rms: invalid float value"),
     ("check --track missing", ["check", "--plan", "{json}", "--track", "{d}/nope.tlog", "-o", "{d}/r.json"],
      "nope.tlog"),
+    # tour
+    ("tour --return-to lon 200", TOUR + ["--end", "return", "--return-to", "-35.36,200"], "--return-to: longitude"),
+    ("tour --return-radius -5", TOUR + ["--end", "return", "--return-radius", "-5"], "--return-radius must be > 0"),
+    ("tour --return-radius nan", TOUR + ["--end", "return", "--return-radius", "nan"], "--return-radius"),
+    ("tour --alt nan", TOUR + ["--alt", "nan"], "--alt must be finite"),
+    ("tour --heading nan", TOUR[:3] + ["--heading", "nan"] + TOUR[5:], "--heading must be finite"),
+    ("tour --from lat -95", ["tour", "--from", "-95,149.1,120"] + TOUR[3:], "latitude must be within -90..90"),
+    ("tour -o .txt", TOUR + ["-o", "{d}/t.txt"], "t.txt: unknown output format"),
+    ("tour --sensors missing", TOUR[:-4] + ["--sensors", "{d}/nope.csv", "-o", "{d}/t.plan"], "nope.csv"),
+    ("tour --sensors null lat", TOUR[:-4] + ["--sensors", "{d}/s_bad.csv", "-o", "{d}/t.plan"], "s_bad.csv:2: lat"),
     # calibrate
     ("calibrate nothing", ["calibrate", "-o", "{d}/m.json"], "give --track FILE"),
     ("calibrate --plan bad item", ["calibrate", "--plan", "{bad}", "--track", "{d}/t.tlog", "-o", "{d}/m.json"],
@@ -299,6 +312,8 @@ def test_bad_input_is_one_line_and_exit_2(argv, want, request, good_files, tmp_p
     (tmp_path / "t.tlog").write_bytes(b"")
     (tmp_path / "m.txt").write_text("not a mission\n")
     (tmp_path / "m.geojson").write_text("{}\n")
+    (tmp_path / "s.csv").write_text(SENSORS)
+    (tmp_path / "s_bad.csv").write_text(SENSORS.replace("-35.352,", ",", 1))
     subs = {"{d}": str(tmp_path), **{f"{{{k}}}": str(v) for k, v in good_files.items()}}
     if row_id in EDITS:
         subs["{bad}"] = str(_broken(*EDITS[row_id], good_files, tmp_path))
