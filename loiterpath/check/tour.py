@@ -103,14 +103,34 @@ def _course(t, x, y, heading_deg):
     return np.arctan2(dy, dx)
 
 
-def check_tour(tour, track: Track) -> TourReport:
-    """Check ``track`` against ``tour`` (a :class:`~loiterpath.mission.tour_plan.TourPlan`)."""
+def _start_index(tour, x, y, t, start_time_s):
+    """The mission start: the sample at ``start_time_s``, else the closest one to the tour's start
+    in the first approach within max(100 m, 2 rho) of it (as the single-sensor check), else 0."""
+    if start_time_s is not None:
+        return int(np.searchsorted(t, start_time_s))
+    x0, y0, _ = tour.extra["start_local"]
+    d = np.hypot(x - x0, y - y0)
+    near = d <= max(100.0, 2.0 * tour.turn_radius_m)
+    if not near.any():
+        return 0
+    i = int(np.argmax(near))
+    out = np.flatnonzero(~near[i:])
+    j = i + (int(out[0]) if out.size else d.size - i)
+    return i + int(np.argmin(d[i:j]))
+
+
+def check_tour(tour, track: Track, start_time_s: Optional[float] = None) -> TourReport:
+    """Check ``track`` against ``tour`` (a :class:`~loiterpath.mission.tour_plan.TourPlan`) from
+    the mission start (``start_time_s`` on the track's clock, or found near the tour's start)."""
     frame = tour.local_frame()
     ok = np.isfinite(track.t_s) & np.isfinite(track.lat) & np.isfinite(track.lon)
     t = track.t_s[ok]
     x, y = frame.to_local(track.lat[ok], track.lon[ok])
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     hd = track.heading_deg[ok] if track.heading_deg is not None else None
+    first = _start_index(tour, x, y, t, start_time_s)
+    t, x, y = t[first:], x[first:], y[first:]
+    hd = hd[first:] if hd is not None else None
     course = _course(t, x, y, hd)
     rho = tour.turn_radius_m
     rms_lim, max_lim = max(10.0, 0.2 * rho), max(25.0, 0.5 * rho)
