@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 from ..errors import InputError
@@ -69,13 +70,22 @@ def run(args) -> int:
             assert len(wind) == 2 and all(math.isfinite(v) for v in wind)
         except (ValueError, AssertionError):
             raise InputError(f"--wind must be E,N in m/s, got {args.wind!r}") from None
+    for option, v, low in (("--turn-radius", args.turn_radius, "> 0 m"),
+                           ("--capture-timeout", args.capture_timeout, "> 0 s"),
+                           ("--latency", args.latency, ">= 0 s")):
+        if v is not None and not (math.isfinite(v) and (v > 0 or (v == 0 and low.startswith(">=")))):
+            raise InputError(f"{option} must be {low}, got {v:g}")
     out = Path(args.out) if args.out else None
     if out is not None:
         if out.exists() and not out.is_dir():
             raise InputError(f"--out {out}: exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+        base = next(p for p in (out, *out.parents) if p.exists())
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise InputError(f"--out {out}: {base} is not writable")
     bar = TerminalProgress(quiet=args.quiet)
     with vehicle_session(args, bar, mission_touched=True) as link:
+        if out is not None:  # created once connected: a failed connection leaves nothing behind
+            out.mkdir(parents=True, exist_ok=True)
         res = fly_to_sensor(
             link, sensor_lat=lat, sensor_lon=lon, radius_m=args.radius, loiter_alt_m=args.alt,
             direction=args.direction, turns=args.turns, turn_radius_m=args.turn_radius, wind_ms=wind,

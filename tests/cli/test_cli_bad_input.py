@@ -224,6 +224,11 @@ ROWS = [
     ("fly --wind 1 value", FLY + ["--wind", "-3"] + LINK_OK[:2], "--wind must be E,N"),
     ("fly --turns -1", FLY + ["--turns", "-1"] + LINK_OK[:2], "--turns must be >= 0"),
     ("fly --out file", FLY + ["--out", "{wpl}"] + LINK_OK[:2], "not a folder"),
+    ("fly --turn-radius -5", FLY + ["--turn-radius", "-5"] + LINK_OK[:2], "--turn-radius must be > 0 m"),
+    ("fly --capture-timeout -1", FLY + ["--capture-timeout", "-1"] + LINK_OK[:2], "--capture-timeout must be > 0 s"),
+    ("fly --latency -1", FLY + ["--latency", "-1"] + LINK_OK[:2], "--latency must be >= 0 s"),
+    ("fly --latency nan", FLY + ["--latency", "nan"] + LINK_OK[:2], "--latency"),
+    ("fly bad --connect, --out", FLY + ["--out", "{d}/flight", "--connect", "bogus:foo"], "bogus:foo"),
     # sim (never reaches serving: time.sleep raises in the test)
     ("sim --home 2 values", ["sim", "--home", "-35.36,149.16"], "--home"),
     ("sim --home lat -95", ["sim", "--home", "-95,149.16,584"], "latitude -90..90"),
