@@ -77,8 +77,12 @@ FLIGHT_CUSTOM_VERSION = b"2598e9d4"     # the ArduPilot commit whose answers are
 #: STATUSTEXTs ArduPlane sends while booting (a subset), at these sim times (s).
 BOOT_TEXTS = ((0.5, "ArduPilot Ready"), (streams.GPS_FOUND_S, "GPS 1: detected u-blox"),
               (streams.GPS_FOUND_S + 0.5, "EKF3 IMU0 is using GPS"), (streams.READY_S, "AHRS: EKF3 active"))
-#: Vehicle texts ArduPlane does not send (it says nothing on arming, disarming or a mode change).
+#: Vehicle texts ArduPlane does not send (its own are "Throttle armed"/"Throttle disarmed", sent
+#: here; nothing on a mode change; "No such mode N" for a mode it lacks).
 _SILENT_TEXTS = frozenset({"Arming motors", "Disarming motors"})
+_SILENT_PREFIXES = ("Mode change to ",)
+#: ArduPlane's flight modes (custom_mode) without a quadplane: the others are "No such mode".
+ARDUPLANE_MODES = frozenset({0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 14, 15, 24})
 
 SIGNING_EPOCH_UNIX = 1420070400          # 2015-01-01, MAVLink signing timestamps count 10 us from here
 SIM_EPOCH_UNIX_US = 1_767_225_600_000_000  # SYSTEM_TIME's clock starts at 2026-01-01T00:00Z (sim)
@@ -492,7 +496,7 @@ class SimServer:
         elif kind == "mode":
             self._broadcast(self._build(M.MAVLINK_MSG_ID_HEARTBEAT))
             return                  # ArduPlane announces a mode change by HEARTBEAT only
-        if text and str(text) not in _SILENT_TEXTS:
+        if text and str(text) not in _SILENT_TEXTS and not str(text).startswith(_SILENT_PREFIXES):
             self._broadcast_text(int(sev) if sev is not None else M.MAV_SEVERITY_INFO, str(text))
 
     def _sync_mission(self) -> None:
@@ -863,10 +867,10 @@ class SimServer:
             self._command(link, name, m)
             return
         if name == "SET_MODE":
-            ok = bool(int(m.base_mode) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._set_mode(int(m.custom_mode))
-            self._ack(link, M.MAVLINK_MSG_ID_SET_MODE, MAV_RESULT_ACCEPTED if ok else MAV_RESULT_FAILED, m)
-            if not ok:
-                self._text(link, M.MAV_SEVERITY_WARNING, f"Mode change to {int(m.custom_mode)} refused")
+            # ArduPlane 4.7 answers the SET_MODE message with no COMMAND_ACK (measured): only the
+            # HEARTBEAT shows the change, or a text says why not
+            if int(m.base_mode) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                self._change_mode(link, int(m.custom_mode))
             return
         if name == "REQUEST_DATA_STREAM":
             self._request_data_stream(link, m)
@@ -946,6 +950,17 @@ class SimServer:
                 link.next_due[mid] = now + interval if interval > 0 else now
         link.next_min_due = now
 
+    def _change_mode(self, link: _Link, mode: int) -> int:
+        """A ground station's mode change: ACCEPTED, or FAILED with ArduPlane's text for a mode it
+        does not have ("No such mode 99"; a mode it has that the simulator lacks says so)."""
+        if self._set_mode(mode):
+            return MAV_RESULT_ACCEPTED
+        if mode in ARDUPLANE_MODES:
+            self._text(link, M.MAV_SEVERITY_WARNING, f"Mode {mode} not simulated")
+        else:
+            self._text(link, M.MAV_SEVERITY_WARNING, f"No such mode {mode}")
+        return MAV_RESULT_FAILED
+
     def _set_mode(self, mode: int) -> bool:
         if not 0 <= mode < 256:
             return False
@@ -973,19 +988,25 @@ class SimServer:
         result = MAV_RESULT_UNSUPPORTED
         v = self.vehicle
         if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
+            was_armed = bool(v.armed)
             if p[0] == 1.0:
                 ok, why = v.arm()
                 result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_FAILED
                 if not ok:
                     self._text(link, M.MAV_SEVERITY_CRITICAL, why or "Arm: refused")
+                elif not was_armed:
+                    self._broadcast_text(M.MAV_SEVERITY_INFO, "Throttle armed")
             elif p[0] == 0.0:
                 ok, why = v.disarm()        # refused in the air, without a text (as ArduPlane)
                 result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_FAILED
+                if ok and was_armed:
+                    self._broadcast_text(M.MAV_SEVERITY_INFO, "Throttle disarmed")
         elif cmd == M.MAV_CMD_DO_SET_MODE:
-            if math.isfinite(p[0]) and math.isfinite(p[1]) and int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                result = MAV_RESULT_ACCEPTED if self._set_mode(int(p[1])) else MAV_RESULT_FAILED
-                if result != MAV_RESULT_ACCEPTED:
-                    self._text(link, M.MAV_SEVERITY_WARNING, f"Mode change to {p[1]:g} refused")
+            if math.isfinite(p[0]) and math.isfinite(p[1]):
+                if int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                    result = self._change_mode(link, int(p[1]))
+                else:
+                    result = M.MAV_RESULT_DENIED       # ArduPlane: only custom modes
         elif cmd == M.MAV_CMD_MISSION_START:
             result = MAV_RESULT_ACCEPTED if self._set_mode(MODE_AUTO) else MAV_RESULT_FAILED
             if result != MAV_RESULT_ACCEPTED:

@@ -412,11 +412,26 @@ def _mode_is(client: Client, mode: int, timeout_s: float = 5.0) -> bool:
 
 
 def probe_ground_commands(client: Client) -> dict:
-    """Commands a ground station sends on the ground, disarmed."""
+    """Commands a ground station sends on the ground, disarmed: speed, unknown, home, mode changes
+    (the SET_MODE message and DO_SET_MODE, to a real and to an unknown mode), MISSION_START."""
     out = {}
     out["do_change_speed"] = client.command_long(M.MAV_CMD_DO_CHANGE_SPEED, 0, 20, -1)
     out["unknown_command"] = client.command_long(31999)
     out["get_home_position"] = client.command_long(M.MAV_CMD_GET_HOME_POSITION)
+    mark = client.mark()
+    client.mav.set_mode_send(client.target[0], M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5)
+    ack = client.wait_type("COMMAND_ACK", 3.0, command=11)
+    out["set_mode_msg_fbwa"] = None if ack is None else int(ack.result)
+    out["fbwa_heartbeat"] = _mode_is(client, 5, 3.0)
+    out["do_set_mode_unknown"] = client.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99)
+    out["do_set_mode_no_custom_flag"] = client.command_long(M.MAV_CMD_DO_SET_MODE, 0, 10)
+    out["do_set_mode_auto"] = client.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 10)
+    out["mission_start_disarmed"] = client.command_long(M.MAV_CMD_MISSION_START, 0, 0)
+    out["do_set_mode_manual"] = client.command_long(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0)
+    out["manual_heartbeat"] = _mode_is(client, 0, 3.0)
+    out["disarm_when_disarmed"] = client.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+    client.run_sim(1.0)
+    out["mode_texts"] = client.texts(mark)
     return out
 
 
@@ -438,6 +453,7 @@ def probe_arm_and_fly(client: Client, home: tuple[float, float, float]) -> dict:
             break
         client.run_sim(2.0, 5.0)
     out["arm_result"] = result
+    out["arm_again"] = client.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     out["arm_texts"] = client.texts(mark)
     client.run_sim(3.0)
     hb = [m for m in client.since(mark, "HEARTBEAT") if m.get_srcComponent() == client.target[1]]

@@ -264,7 +264,7 @@ def test_mission_item_0_is_home(ap, sim_obs):
 
 def test_command_answers(ap, sim_obs):
     assert sim_obs["ground_commands"] == ap["ground_commands"]
-    keys = ("arm_result", "arm_texts", "takeoff_mode_result", "reached_40m", "takeoff_do_change_speed",
+    keys = ("arm_result", "arm_again", "arm_texts", "takeoff_mode_result", "reached_40m", "takeoff_do_change_speed",
             "reposition_long", "reposition_int", "guided_after_reposition", "guided_do_change_speed",
             "guided_do_change_speed_out_of_range", "guided_do_change_speed_groundspeed", "flying_texts",
             "disarm_in_air", "disarm_texts")
@@ -273,7 +273,9 @@ def test_command_answers(ap, sim_obs):
 
 
 def test_statustexts_are_arduplane_texts(ap, sim_obs):
-    # every boot text the simulator sends is one ArduPlane sends; none on arming or mode changes
+    # every boot text the simulator sends is one ArduPlane sends; "Throttle armed" on arming; none on
+    # a mode change, "No such mode 99" for a mode there is not
     assert set(sim_obs["boot"]["texts"]) <= set(ap["boot"]["texts"])
     assert sim_obs["boot"]["texts"]
-    assert sim_obs["flight"]["arm_texts"] == ap["flight"]["arm_texts"] == []
+    assert sim_obs["flight"]["arm_texts"] == ap["flight"]["arm_texts"] == ["Throttle armed"]
+    assert sim_obs["ground_commands"]["mode_texts"] == ap["ground_commands"]["mode_texts"]

@@ -59,11 +59,14 @@ def test_mode_changes(sim):
         assert ack.result == MAVLINK.MAV_RESULT_ACCEPTED
         assert wait_for(m, "HEARTBEAT", lambda h: h.custom_mode == 15) is not None
         m.mav.set_mode_send(m.target_system, MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 11)
-        ack = wait_for(m, "COMMAND_ACK", lambda a: a.command == MAVLINK.MAVLINK_MSG_ID_SET_MODE)
-        assert ack.result == MAVLINK.MAV_RESULT_ACCEPTED
-        assert wait_for(m, "HEARTBEAT", lambda h: h.custom_mode == 11) is not None
-        ack = command(m, MAVLINK.MAV_CMD_DO_SET_MODE, MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99)
+        assert wait_for(m, "HEARTBEAT", lambda h: h.custom_mode == 11) is not None   # no ACK (as ArduPlane 4.7)
+        m.mav.command_long_send(m.target_system, m.target_component, MAVLINK.MAV_CMD_DO_SET_MODE, 0,
+                                MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99, 0, 0, 0, 0, 0)
+        assert wait_for(m, "STATUSTEXT", lambda t: t.text == "No such mode 99") is not None   # then the ACK
+        ack = wait_for(m, "COMMAND_ACK", lambda a: a.command == MAVLINK.MAV_CMD_DO_SET_MODE)
         assert ack.result == MAVLINK.MAV_RESULT_FAILED
+        ack = command(m, MAVLINK.MAV_CMD_DO_SET_MODE, 0, 10)
+        assert ack.result == MAVLINK.MAV_RESULT_DENIED                 # only custom modes
         ack = command(m, MAVLINK.MAV_CMD_DO_SET_MODE, MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, float("nan"))
         assert ack.result == MAVLINK.MAV_RESULT_UNSUPPORTED
         m.set_mode(10)                                   # pymavlink's own helper
