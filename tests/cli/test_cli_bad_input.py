@@ -238,6 +238,12 @@ ROWS = [
     ("sim --listen other host", ["sim", "--listen", "udpin:192.0.2.1:14550"], "loopback"),
     ("sim --speedup 0", ["sim", "--speedup", "0"], "--speedup"),
     ("sim --param", ["sim", "--param", "NOEQUALS"], "--param must look like NAME=VALUE"),
+    # known gaps, left to cli/sim.py's owner (the simulator engineer): accepted or a traceback today
+    *[pytest.param(f"sim {' '.join(a)}", ["sim", *a], want,
+                   marks=pytest.mark.xfail(reason="cli/sim.py does not check it yet (reported in issue 15)"))
+      for a, want in ((("--gust", "nan"), "--gust"), (("--gust", "-1"), "--gust"),
+                      (("--gps-noise", "-1"), "--gps-noise"), (("--gps-noise", "inf"), "--gps-noise"),
+                      (("--seed", "-1"), "--seed"), (("--param", "X=nan"), "--param"))],
     # check
     ("check --plan missing", ["check", "--plan", "{d}/nope.json", "--track", "{d}/t.tlog"], "nope.json"),
     ("check --plan .waypoints", ["check", "--plan", "{wpl}", "--track", "{d}/t.tlog"], "read from its .json file"),
@@ -307,7 +313,13 @@ def _run(argv: list) -> int:
         return int(exc.code)
 
 
-@pytest.mark.parametrize("argv,want", [r[1:] for r in ROWS], ids=[r[0] for r in ROWS])
+def _as_param(row):
+    if not hasattr(row, "marks"):  # a plain (id, argv, want) row; pytest.param rows carry marks
+        return pytest.param(*row[1:], id=row[0])
+    return pytest.param(*row.values[1:], id=row.values[0], marks=row.marks)
+
+
+@pytest.mark.parametrize("argv,want", [_as_param(r) for r in ROWS])
 def test_bad_input_is_one_line_and_exit_2(argv, want, request, good_files, tmp_path, capsys, monkeypatch):
     def never_serve(_s):
         raise AssertionError("the simulator started serving: the input was accepted")
@@ -354,4 +366,4 @@ def test_valid_copies_are_accepted(good_files, tmp_path):
 def test_every_command_has_rows():
     from loiterpath.cli import COMMANDS
 
-    assert {r[1][0] for r in ROWS} == set(COMMANDS)
+    assert {(r.values if hasattr(r, "marks") else r)[1][0] for r in ROWS} == set(COMMANDS)
