@@ -24,7 +24,9 @@ import pytest
 
 #: ArduPilot's SITL home (CMAC), used by both targets so the checks are the same.
 HOME = (-35.363262, 149.165237, 584.0)
-SPEEDUP = 10.0
+#: Slow enough that the autopilots' mission-protocol timeouts (8 s of SIM time, in ArduPlane and the
+#: simulator alike: 0.8 s of wall time at speedup 10) outlast a loaded 2-core machine's delays.
+SPEEDUP = 4.0
 #: The project's ArduPlane defaults, loaded by the simulator and by ArduPlane SITL alike.
 PLANE_PARM = Path(__file__).resolve().parents[2] / "loiterpath" / "sim" / "plane.parm"
 
@@ -146,15 +148,37 @@ def start_arduplane(udp_port: Optional[int]) -> Target:
     lat, lon, alt = HOME
     for attempt in range(3):
         sitl = ArduPlaneSITL(binary=binary, home=(lat, lon, alt, 353.0), instance=free_instance(),
-                             speedup=float(os.environ.get("ARDUPLANE_SPEEDUP", SPEEDUP)), extra_args=extra)
+                             speedup=SPEEDUP, extra_args=extra)
         try:
             sitl.start(timeout_s=float(os.environ.get("ARDUPLANE_START_TIMEOUT", "120")))
             break
         except OperationError as exc:  # another worker took the instance between probe and start
             if "already in use" not in str(exc) or attempt == 2:
                 raise
+    try:
+        wait_home_set(sitl.connection_string, timeout_s=60.0)
+    except BaseException:
+        sitl.stop()
+        raise
     url = f"udpin://127.0.0.1:{udp_port}" if udp_port is not None else f"tcpout://127.0.0.1:{sitl.port + 2}"
     return Target("arduplane", sitl.connection_string, url, stop=sitl.stop)
+
+
+def wait_home_set(connection: str, timeout_s: float) -> None:
+    """Wait until the vehicle has set its home (HOME_POSITION away from 0,0): before that ArduPlane
+    returns a zero home as mission item 0, and refuses mission uploads for a moment after boot."""
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(connection, source_system=254, source_component=190)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            m = conn.recv_match(type="HOME_POSITION", blocking=True, timeout=1.0)
+            if m is not None and (m.latitude != 0 or m.longitude != 0):
+                return
+        pytest.fail(f"{connection}: no HOME_POSITION with a home set within {timeout_s:g} s")
+    finally:
+        conn.close()
 
 
 # ----------------------------------------------------------------------------- mavsdk_server

@@ -86,6 +86,13 @@ def test_connect_reports_no_fence_breach(mavproxy, target):
     assert "fence breach" not in mavproxy.connect_text.lower(), mavproxy.connect_text[-1500:]
 
 
+def test_parameters_come_by_ftp(mavproxy, target):
+    # MAVProxy asks for the parameter file over MAVLink FTP first; ArduPlane serves it (and the
+    # simulator's AUTOPILOT_VERSION claims FTP): a vehicle that does not makes it wait out a timeout
+    got = re.search(r"Received (\d+) parameters(.*)", mavproxy.connect_text)
+    assert got and "(ftp)" in got.group(2), got.group(0) if got else mavproxy.connect_text[-500:]
+
+
 def test_wp_load_and_list_equal(mavproxy, target, mission_files):
     ours = read_waypoints(mission_files[".waypoints"])
     assert load_mission(mavproxy, mission_files[".waypoints"]) == len(ours)
