@@ -5,8 +5,10 @@ Frames and units: the tour's local frame (x east, y north, m), times s on the tr
 angles deg. Per visit k, searched in order after the previous visit ended:
 
 - *capture*: the first sample from which the track stays within ``band`` of circle k (|d - r|)
-  with its course within 20 deg of the planned tangent for ``hold_s`` (the single-sensor rule);
-  where the track has no course, the course between samples;
+  with its course within 20 deg of the planned tangent for ``hold_s`` (the single-sensor rule;
+  one sample for a 0-turn pass); where the track has no course, the course between samples;
+- *exit*: the last sample still on the circle (in the band, along the tangent) and nearer to it
+  than to the next planned leg; ``exit_late_deg`` is its angle past the planned departure;
 - *loiter*: from capture until the track clearly leaves (|d - r| > max(0.5 r, 5 band)); the
   turns flown are the swept angle / 2 pi (signed by the planned direction), the direction the
   sign of the swept angle, the radius the mean distance to the centre;
@@ -105,17 +107,23 @@ def _course(t, x, y, heading_deg):
 
 def _start_index(tour, x, y, t, start_time_s):
     """The mission start: the sample at ``start_time_s``, else the closest one to the tour's start
-    in the first approach within max(100 m, 2 rho) of it (as the single-sensor check), else 0."""
+    in the last approach within max(100 m, 2 rho) of it before the track first reaches the first
+    loiter's circle (a takeoff can pass the start point earlier), else 0."""
     if start_time_s is not None:
         return int(np.searchsorted(t, start_time_s))
     x0, y0, _ = tour.extra["start_local"]
     d = np.hypot(x - x0, y - y0)
     near = d <= max(100.0, 2.0 * tour.turn_radius_m)
-    if not near.any():
+    s = tour.sensors[tour.order[0]]
+    cx, cy = (float(v) for v in tour.local_frame().to_local(s.lat, s.lon))
+    on_first = np.flatnonzero(np.abs(np.hypot(x - cx, y - cy) - tour.circle_radius_m[0]) <= 0.1 * tour.circle_radius_m[0])
+    limit = int(on_first[0]) if on_first.size else d.size
+    idx = np.flatnonzero(near[:limit])
+    if not idx.size:
         return 0
-    i = int(np.argmax(near))
-    out = np.flatnonzero(~near[i:])
-    j = i + (int(out[0]) if out.size else d.size - i)
+    j = int(idx[-1]) + 1  # the end of the last approach before the first loiter
+    gaps = np.flatnonzero(~near[:j])
+    i = int(gaps[-1]) + 1 if gaps.size else 0
     return i + int(np.argmin(d[i:j]))
 
 
@@ -169,8 +177,13 @@ def check_tour(tour, track: Track, start_time_s: Optional[float] = None) -> Tour
         far = max(0.5 * R, 5.0 * band)
         out = np.flatnonzero(np.abs(d[cap:] - R) > far)
         stop = cap + (int(out[0]) if out.size else t.size - cap)
-        # the exit: the last sample of the visit still on the circle along its tangent
-        on = np.flatnonzero(good[cap:stop])
+        # the exit: the last sample nearer the circle than the next leg (the tangent band alone
+        # would run on along a next leg that turns tighter the same way)
+        if k + 1 < len(tour.legs):
+            e_next, _ = distance_to_path(tour.legs[k + 1], x[cap:stop], y[cap:stop])
+            on = np.flatnonzero((np.abs(d[cap:stop] - R) <= e_next) & good[cap:stop])
+        else:
+            on = np.flatnonzero(good[cap:stop])
         ex = cap + int(on[-1]) if on.size else cap
         sweep = np.unwrap(ang[cap:ex + 1])
         swept = float(sweep[-1] - sweep[0])
