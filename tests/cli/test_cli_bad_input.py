@@ -9,7 +9,6 @@ the row's broken copy of one of them; ``{d}`` the row's folder. Nothing in ``{d}
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -78,11 +77,8 @@ def wpl_line(line: int, text: str) -> Callable[[list], None]:
 
 
 def _qgc_cases():
-    c = []
-    for v, want in ((None, "command: got None"), ("16", "command: got '16'"), (70000, "0..65535"),
-                    (-1, "0..65535"), (16.5, "whole number"), (True, "command: got True")):
-        c.append((f"command={v!r}", qgc_item("command", v), "mission.items[0].command"))
-        c[-1] = c[-1][:2] + (want,)
+    c = [(f"command={v!r}", qgc_item("command", v), f"mission.items[0].command: got {v!r}, must be a whole number 0..65535")
+         for v in (None, "16", 70000, -1, 16.5, True)]
     c += [
         ("frame=null", qgc_item("frame", None), "mission.items[0].frame: got None"),
         ("frame=256", qgc_item("frame", 256), "mission.items[0].frame: got 256"),
