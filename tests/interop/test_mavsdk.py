@@ -11,11 +11,13 @@ from __future__ import annotations
 import asyncio
 import json
 import math
+import subprocess
+import sys
 import time
 
 import pytest
 
-from _interop_support import HOME, MavsdkServer, exclusive_port, free_port, plane_parm_value, same_stored_item, start_sim
+from _interop_support import HOME, MavsdkServer, exclusive_port, free_port, plane_parm_value, same_stored_item
 
 mavsdk = pytest.importorskip("mavsdk_grpc", reason="MAVSDK-Python (pip install mavsdk-grpc) is a test dependency")
 from mavsdk_grpc import System  # noqa: E402
@@ -211,13 +213,17 @@ def test_arm_and_start_mission(client, target, mission_files):
 
 # ----------------------------------------------------------------------------- default port
 @pytest.mark.xdist_group("udp-14540")
+@pytest.mark.filterwarnings("ignore:path is deprecated:DeprecationWarning")  # inside mavsdk_grpc's launcher
 def test_finds_simulator_on_default_port():
-    """A new user's script: ``System()`` then ``connect()`` with no address (MAVSDK's own server on
-    udpin://0.0.0.0:14540) finds ``loiterpath sim --out udpout:127.0.0.1:14540``."""
+    """A new user's two steps: ``loiterpath sim --out udpout:127.0.0.1:14540``, then a MAVSDK script's
+    ``System()`` and ``connect()`` with no address (its bundled server on udpin://0.0.0.0:14540)."""
     with exclusive_port(MAVSDK_DEFAULT_PORT):
-        target = start_sim(MAVSDK_DEFAULT_PORT, require_out=True)
+        sim = subprocess.Popen([sys.executable, "-m", "loiterpath", "sim", "--out",
+                                f"udpout:127.0.0.1:{MAVSDK_DEFAULT_PORT}", "--home", f"{HOME[0]},{HOME[1]},{HOME[2]:g}",
+                                "--speedup", "4", "--quiet"],
+                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         loop = asyncio.new_event_loop()
-        drone = System(port=free_port())    # gRPC port only: 50051 may be another worker's
+        drone = System(port=free_port())    # the gRPC port only: 50051 may be another worker's
         proc = None
         try:
             async def scenario():
@@ -230,7 +236,11 @@ def test_finds_simulator_on_default_port():
                 await first(drone.core.connection_state(), lambda s: s.is_connected)
                 return await first(drone.telemetry.position(), lambda p: near_home(p.latitude_deg, p.longitude_deg))
 
-            pos = loop.run_until_complete(asyncio.wait_for(scenario(), STEP_TIMEOUT_S))
+            try:
+                pos = loop.run_until_complete(asyncio.wait_for(scenario(), STEP_TIMEOUT_S))
+            except asyncio.TimeoutError:
+                pytest.fail(f"MAVSDK on its default port found no simulator within {STEP_TIMEOUT_S:g} s "
+                            f"(loiterpath sim {'exited ' + str(sim.poll()) if sim.poll() is not None else 'running'})")
             assert math.isfinite(pos.absolute_altitude_m)
         finally:
             if proc is None:
@@ -242,5 +252,7 @@ def test_finds_simulator_on_default_port():
                 task.cancel()
             loop.run_until_complete(asyncio.sleep(0))
             loop.close()
-            target.stop()
+            sim.kill()
+            out = sim.communicate(timeout=10)[0]
         assert proc is not None and proc.poll() is not None
+        assert "Traceback" not in out, out
