@@ -5,7 +5,6 @@ See conftest.py for the fixtures built from these.
 from __future__ import annotations
 
 import fcntl
-import inspect
 import os
 import random
 import re
@@ -101,26 +100,18 @@ class Target:
     stop: Callable[[], None] = field(default=lambda: None, repr=False)
 
 
-def sim_supports_out() -> bool:
-    """Whether the simulator can send to a UDP address by itself (``out=`` / ``--out``)."""
+def start_sim(udp_port: Optional[int]) -> Target:
+    """The embedded simulator at :data:`HOME` on TCP, sending by UDP to ``udp_port`` (if given) as
+    ``loiterpath sim --out udpout:127.0.0.1:PORT`` does, or listening on UDP otherwise."""
     from loiterpath.sim import start_simulator
 
-    return "out" in inspect.signature(start_simulator).parameters
-
-
-def start_sim(udp_port: Optional[int], *, require_out: bool = False) -> Target:
-    """The embedded simulator at :data:`HOME`, on TCP and UDP, sending to ``udp_port`` where it can."""
-    from loiterpath.sim import start_simulator
-
-    kw = {}
-    if udp_port is not None and sim_supports_out():
-        kw["out"] = [f"udpout:127.0.0.1:{udp_port}"]
-    elif require_out:
-        pytest.fail("the simulator cannot send to a UDP address (loiterpath sim --out udpout:HOST:PORT, issue 15), "
-                    "so a ground station that only listens never finds it")
-    sim = start_simulator(listen=["tcp:127.0.0.1:0", "udpin:127.0.0.1:0"], home=HOME, speedup=SPEEDUP, **kw)
-    udp = next(p for k, _, p in sim.server.endpoints if k == "udp")
-    url = f"udpin://127.0.0.1:{udp_port}" if kw else f"udpout://127.0.0.1:{udp}"
+    if udp_port is not None:
+        sim = start_simulator(listen=["tcp:127.0.0.1:0"], out=[f"udpout:127.0.0.1:{udp_port}"], home=HOME,
+                              speedup=SPEEDUP)
+        url = f"udpin://127.0.0.1:{udp_port}"
+    else:
+        sim = start_simulator(listen=["tcp:127.0.0.1:0", "udpin:127.0.0.1:0"], home=HOME, speedup=SPEEDUP)
+        url = f"udpout://127.0.0.1:{sim.server.endpoints[1][2]}"
     return Target("sim", sim.connection_strings[0], url, stop=sim.stop)
 
 

@@ -19,7 +19,7 @@ import pytest
 
 from _interop_support import HOME, MavsdkServer, exclusive_port, free_port, plane_parm_value, same_stored_item
 
-mavsdk = pytest.importorskip("mavsdk_grpc", reason="MAVSDK-Python (pip install mavsdk-grpc) is a test dependency")
+pytest.importorskip("mavsdk_grpc", reason="MAVSDK-Python (pip install mavsdk-grpc) is a test dependency")
 from mavsdk_grpc import System  # noqa: E402
 from mavsdk_grpc.mission_raw import MissionItem  # noqa: E402
 from mavsdk_grpc.param import ParamError, ParamResult  # noqa: E402
