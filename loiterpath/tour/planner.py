@@ -16,7 +16,7 @@ from ..errors import InputError
 from .cost import ReturnTo, Visit, tour_lengths, tour_paths
 from .loiters import Loiter
 from .matrix import cost_matrix
-from .search import branch_and_bound, local_search, loiter_matrix, nearest_neighbour_order, routing_order, _viterbi
+from .search import branch_and_bound, loiter_matrix, nearest_neighbour_order, routing_order, _viterbi
 
 #: Loiters up to which the order is solved exactly.
 EXACT_MAX = 12
@@ -42,6 +42,12 @@ class TourResult:
     plan_time_s: float = 0.0
 
 
+def default_budget_s(n: int) -> float:
+    """Planning time (s) the heuristic takes for ``n`` loiters: 0.7 s up to 100, then 20 ms more
+    per loiter, at most 25 s (the issue's targets: 1 s for 100, 30 s for 1,000)."""
+    return min(25.0, 0.7 + 0.02 * max(0, n - 100))
+
+
 def _centre_order(start, loiters, end, time_limit_s: float) -> list[int]:
     """OR-Tools' open tour over the loiter centres by straight-line distance."""
     import numpy as np
@@ -59,7 +65,7 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
     """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
     ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
     "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
-    the heuristic's budget from the start of planning (None: 0.1 s + 5 ms per loiter)."""
+    the heuristic's budget from the start of planning (None: :func:`default_budget_s`)."""
     t0 = time.perf_counter()
     loiters = list(loiters)
     if not loiters:
@@ -88,7 +94,7 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             sigmas = _viterbi(cm, order)
             cost = float(tour_lengths(start, loiters, [order], [sigmas], rho, end)[0])
         else:
-            budget = 0.1 + 0.005 * n if time_limit_s is None else float(time_limit_s)
+            budget = default_budget_s(n) if time_limit_s is None else float(time_limit_s)
             M, st, en = loiter_matrix(cm, n)
             starts = [nearest_neighbour_order(cm, n)]
             try:
@@ -103,15 +109,15 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             vals = tour_lengths(start, loiters, starts, sigs, rho, end)
             k = int(vals.argmin())
             order, sigmas = starts[k], sigs[k]
-            near = None
-            if n > neighbours + 1:
-                from .matrix import gap_between_circles
-                import numpy as np
-                g = gap_between_circles(loiters)
-                np.fill_diagonal(g, np.inf)
-                near = np.argsort(g, axis=1)[:, :neighbours]
-            cost, order, sigmas = local_search(start, loiters, order, sigmas, rho, end, neighbours=near,
-                                               time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
+            from .improve import improve
+            from .matrix import gap_between_circles
+            import numpy as np
+
+            g = gap_between_circles(loiters)
+            np.fill_diagonal(g, np.inf)
+            near = np.argsort(g, axis=1)[:, :neighbours] if n > neighbours + 1 else None
+            cost, order, sigmas = improve(start, loiters, order, sigmas, rho, cm, end, neighbours=near,
+                                          time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
         proven = False
     paths, visits = tour_paths(start, loiters, order, sigmas, rho, end)
     length = sum(p.length for p in paths) + sum(lo.turns_m for lo in loiters) + sum(v.extra_arc_m for v in visits)

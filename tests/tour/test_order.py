@@ -112,3 +112,25 @@ def test_bad_input_is_refused():
         Loiter(0.0, 0.0, -1.0)
     with pytest.raises(InputError, match="at least one loiter"):
         plan_tour((0.0, 0.0, 0.0), [], RHO)
+
+
+def test_incremental_evaluation_equals_flying_the_whole_tour():
+    from loiterpath.tour.improve import _candidates, _Context, _evaluate, _Tour
+    from loiterpath.tour.search import _viterbi, nearest_neighbour_order
+
+    loiters = field(11, 25, ("cw", "ccw", "either"))
+    end = ReturnTo(0.0, 0.0, 100.0)
+    start = (0.0, 0.0, 0.5)
+    cm = cost_matrix(start, loiters, RHO, end, breakpoints=False)
+    order = nearest_neighbour_order(cm, 25)
+    sig = _viterbi(cm, order)
+    cur = _Tour(_Context(start, loiters, RHO, end), order, sig)
+    assert cur.total == pytest.approx(float(tour_lengths(start, loiters, [order], [sig], RHO, end)[0]), rel=1e-12)
+    O, S, q, z = _candidates(cur, np.array([lo.direction == "either" for lo in loiters]), None)
+    pick = np.random.default_rng(0).choice(len(O), 60, replace=False)
+    inc = _evaluate(cur, O[pick], S[pick], q[pick], z[pick])
+    full = tour_lengths(start, loiters, O[pick], S[pick], RHO, end)
+    assert np.max(np.abs(inc - full)) < 1e-5  # converged suffixes agree to well under a millimetre
+    for o, s in zip(O[pick], S[pick]):  # every candidate is a tour with allowed circulations
+        assert sorted(o) == list(range(25))
+        assert all(sg in loiters[i].sigmas for i, sg in zip(o, s))
