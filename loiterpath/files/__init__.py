@@ -138,7 +138,9 @@ def read_mission(path: Union[str, os.PathLike], autopilot: Optional[str] = None)
     if fmt == "qgc-plan":
         return qgc_plan.read_qgc_plan(path, autopilot=autopilot)
     if fmt == "plan-json":
-        mission = plan_json.read_plan_json(path).mission
+        from ..tour.export import is_tour_file, read_tour  # a tour's .json holds its mission too
+
+        mission = read_tour(path).mission if is_tour_file(path) else plan_json.read_plan_json(path).mission
         if autopilot is not None and autopilot != mission.autopilot:
             raise InputError(f"{path}: the plan's mission is for {mission.autopilot}, not {autopilot}")
         return mission

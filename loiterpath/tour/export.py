@@ -119,3 +119,31 @@ def write_tour(tour, paths: Union[str, os.PathLike, Sequence[Union[str, os.PathL
         else:  # pragma: no cover - format_of knows only these
             raise InputError(f"{t}: cannot write a tour as {fmt}")
     return out
+
+
+def read_tour(path: Union[str, os.PathLike]):
+    """The :class:`~loiterpath.mission.tour_plan.TourPlan` of a tour ``.json``; InputError naming the file."""
+    from ..files._text import read_text
+    from ..mission.tour_plan import TourPlan
+
+    from ..mission.items import check_items
+
+    text = read_text(path)
+    try:
+        tour = TourPlan.from_dict(json.loads(text))
+    except (json.JSONDecodeError, ValueError) as exc:
+        raise InputError(f"{path}: {exc}") from None
+    check_items(tour.mission, f"{path}: mission")
+    return tour
+
+
+def is_tour_file(path: Union[str, os.PathLike]) -> bool:
+    """Whether ``path`` (a .json) holds a loiterpath tour (read_mission's hook; False on any doubt)."""
+    from ..mission.tour_plan import TOUR_FORMAT
+
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return False
+    return f'"format": "{TOUR_FORMAT}"'.encode() in head

@@ -91,3 +91,18 @@ def test_cli_bad_rows_exit_2_with_one_line(tmp_path, capsys, text, msg):
     assert msg in err and "\n" not in err
     assert not out.exists()
     _ = math
+
+
+def test_tour_json_is_a_mission_file_for_upload(tmp_path):
+    from loiterpath.tour.export import read_tour, write_tour
+
+    t = _tour(end="return")
+    write_tour(t, [tmp_path / "t.json", tmp_path / "t.plan"])
+    assert read_mission(tmp_path / "t.json") == t.mission  # what `loiterpath upload t.json` sends
+    assert read_tour(tmp_path / "t.json").order == t.order
+    assert len(read_mission(tmp_path / "t.plan").items) == len(t.mission.items)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "loiterpath-tour", "version": 1}')
+    from loiterpath.errors import InputError
+    with pytest.raises(InputError, match="bad.json"):
+        read_mission(bad)
