@@ -70,7 +70,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="skip the 1,000-loiter timing")
     args = ap.parse_args()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"cores available to this process: {cores}; CPU time (process_time)")
+    print(f"cores available to this process: {cores}; CPU time (process_time), after a warm-up plan "
+          "(imports, the compiled kernel)")
+    plan_tour(START, field(20, 0), RHO)
     print("\n| loiters | matrix (k=10 exact) s | matrix + order s | target s | tour m |")
     print("|---|---|---|---|---|")
     for n, target in ((100, 1.0), (1000, 30.0)):

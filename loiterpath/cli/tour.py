@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import math
 
 from ..errors import InputError
@@ -65,6 +66,10 @@ def run(args) -> int:
     if not math.isfinite(args.alt):
         raise InputError(f"--alt must be finite, got {args.alt}")
     sensors = read_sensors(args.sensors, args.alt)
+    if not args.quiet and sys.stderr.isatty() and len(sensors) > 12:
+        from ..tour.planner import default_budget_s
+        print(f"planning a tour of {len(sensors)} sensors (about {default_budget_s(len(sensors)) + 0.002 * len(sensors):.0f} s)...",
+              file=sys.stderr, flush=True)
     ret = None
     if args.end == "return":
         if args.return_to:

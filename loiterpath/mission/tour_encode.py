@@ -18,8 +18,6 @@ from __future__ import annotations
 import math
 from typing import Callable, Optional, Sequence
 
-import numpy as np
-
 from ..dubins.path import DubinsPath
 from .encode import (
     EXIT_LEAD_DEG, EXIT_MARKER_MARGIN_M, EXIT_TARGET_DISTANCE_M, ROLE_EXIT, ROLE_HOLD, ROLE_TARGET,
@@ -109,5 +107,3 @@ def tour_mission(rows: _Rows, frame, *, autopilot: str, home: Sequence[float]) -
             raise ValueError("internal error: a tour mission item holds NaN or inf")
     return Mission(items=tuple(items), autopilot=autopilot), tuple(roles)
 
-
-_ = np

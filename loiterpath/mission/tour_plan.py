@@ -11,7 +11,6 @@ come from :func:`loiterpath.tour.plan_tour`. Altitude changes linearly along eac
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
@@ -228,5 +227,3 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
                "arc_nav_radius_m": base.extra["arc_nav_radius_m"], "nav_radius_m": navs,
                "loiter_model": base.extra["loiter_model"], "start_local": list(start)})
 
-
-_ = math

@@ -13,7 +13,6 @@ for a ccw circulation, -1 for cw. The derivation of what is closed-form is in do
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,10 +136,4 @@ def legs_after_arrival(arrival, fx, fy, fr, fsigma, tx, ty, tr, tsigma, rho, *, 
     return Legs(length=length, departure=phi, arrival=arr, word=word)
 
 
-def arc_m(radius, s) -> np.ndarray:
-    """Arc length (m) of ``s`` rad on a circle of ``radius`` m."""
-    return np.asarray(radius) * np.asarray(s)
-
-
 __all__ = ["Legs", "free_departure_legs", "legs_after_arrival", "solve_from_poses", "path_ends"]
-_ = math

@@ -97,13 +97,16 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             budget = default_budget_s(n) if time_limit_s is None else float(time_limit_s)
             M, st, en = loiter_matrix(cm, n)
             starts = [nearest_neighbour_order(cm, n)]
+            # OR-Tools' share of the budget: large tours gain more from its better start
+            share = 0.2 if n <= 200 else 0.4
             try:
-                starts.append(routing_order(M, st, en, 0.35 * budget))
+                starts.append(routing_order(M, st, en, share * budget))
                 # the order of the centres (a different view of the same field: the matrix's
                 # estimated entries can mislead the solver where the true legs are short)
-                starts.append(_centre_order(start, loiters, end, 0.15 * budget))
+                starts.append(_centre_order(start, loiters, end, 0.5 * share * budget))
             except ImportError:  # OR-Tools not installed: the greedy order, then the local search
                 pass
+            starts = [o for o in starts if o is not None]
             sigs = [_viterbi(cm, o) for o in starts]
             # the best start on the true cost goes into the local search
             vals = tour_lengths(start, loiters, starts, sigs, rho, end)

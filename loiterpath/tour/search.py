@@ -123,9 +123,10 @@ def loiter_matrix(cm: CostMatrix, n: int):
     return M, start, end
 
 
-def routing_order(M: np.ndarray, start: np.ndarray, end: np.ndarray, time_limit_s: float) -> list[int]:
+def routing_order(M: np.ndarray, start: np.ndarray, end: np.ndarray, time_limit_s: float) -> Optional[list[int]]:
     """An open tour from the start through every loiter to the end, by OR-Tools' routing solver
-    on the (asymmetric) matrix; node 0 is the start/end depot. Costs rounded to centimetres."""
+    on the (asymmetric) matrix; node 0 is the start/end depot. Costs rounded to centimetres. None
+    if it finds no route in time."""
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
     n = M.shape[0]
@@ -142,10 +143,14 @@ def routing_order(M: np.ndarray, start: np.ndarray, end: np.ndarray, time_limit_
     prm = pywrapcp.DefaultRoutingSearchParameters()
     prm.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     prm.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    prm.time_limit.FromMilliseconds(max(10, int(time_limit_s * 1000)))
+    prm.time_limit.FromMilliseconds(max(100, int(time_limit_s * 1000)))
     sol = routing.SolveWithParameters(prm)
-    if sol is None:  # pragma: no cover - a complete graph always has a route
-        raise RuntimeError("OR-Tools found no route")
+    if sol is None:  # no first solution within the time (a loaded machine): the greedy one instead
+        prm.time_limit.FromMilliseconds(max(1000, int(time_limit_s * 4000)))
+        prm.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT
+        sol = routing.SolveWithParameters(prm)
+    if sol is None:
+        return None
     order = []
     idx = routing.Start(0)
     while not routing.IsEnd(idx):
