@@ -39,6 +39,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from ..errors import InputError, OperationError
 from . import streams
+from .ftp import FtpServer, pack_params, param_entries
 from .mission_store import MissionStore, Outgoing
 from .params import INDEX_BY_NAME, ParamTable, param_type
 
@@ -284,6 +285,7 @@ class SimServer:
         self._error: Optional[BaseException] = None
         self._last_frozen_hb = 0.0
         self.params = ParamTable(vehicle.params)
+        self.ftp = FtpServer(lambda: pack_params(param_entries(self.params)))
         self.battery = streams.Battery(capacity_mah=self.params.get("BATT_CAPACITY")
                                        if "BATT_CAPACITY" in self.params else 3300.0)
         self._boot_texts = [t for t in BOOT_TEXTS if t[0] >= self.sim_time_s]
@@ -871,6 +873,12 @@ class SimServer:
             # HEARTBEAT shows the change, or a text says why not
             if int(m.base_mode) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 self._change_mode(link, int(m.custom_mode))
+            return
+        if name == "FILE_TRANSFER_PROTOCOL":
+            # MAVLink FTP: the parameter file, as ArduPlane serves it (MAVProxy asks for it first)
+            for payload in self.ftp.handle(bytes(m.payload)):
+                link.send(mav2.MAVLink_file_transfer_protocol_message(0, _clamp_int(sysid, 0, 255),
+                                                                      _clamp_int(compid, 0, 255), list(payload)))
             return
         if name == "REQUEST_DATA_STREAM":
             self._request_data_stream(link, m)

@@ -25,7 +25,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("-o", "--out", default=str(HERE / "arduplane_observations.json"))
     ap.add_argument("--sim", action="store_true", help="probe the embedded simulator instead")
-    ap.add_argument("--instance", type=int, default=77)
+    ap.add_argument("--instance", type=int, default=None, help="SITL instance 1..255 (default: a free one)")
     ap.add_argument("--speedup", type=float, default=10.0)
     args = ap.parse_args()
     t0 = time.monotonic()
@@ -38,7 +38,10 @@ def main() -> int:
     else:
         from loiterpath.sim.arduplane import ArduPlaneSITL
 
-        target = ArduPlaneSITL(instance=args.instance, speedup=args.speedup, home=(*CMAC, 353.0))
+        from test_protocol_probes import _free_instance
+
+        instance = args.instance if args.instance is not None else _free_instance()
+        target = ArduPlaneSITL(instance=instance, speedup=args.speedup, home=(*CMAC, 353.0))
         target.start(timeout_s=120)
         connect = target.connection_string
         boot_hb = pp.heartbeat_fields(target.heartbeat)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 import time
 from collections import Counter
 from typing import Any, Callable, Iterable, Optional
@@ -447,14 +448,17 @@ def probe_arm_and_fly(client: Client, home: tuple[float, float, float]) -> dict:
     mark = client.mark()
     result = None
     end = time.monotonic() + 60.0
+    attempt = mark
     while time.monotonic() < end:
+        attempt = client.mark()
         result = client.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         if result == M.MAV_RESULT_ACCEPTED:
             break
         client.run_sim(2.0, 5.0)
     out["arm_result"] = result
     out["arm_again"] = client.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    out["arm_texts"] = client.texts(mark)
+    client.run_sim(2.0)               # ArduPlane says "Throttle armed" a little after the ACK
+    out["arm_texts"] = [t for t in client.texts(attempt) if not t.startswith("PreArm")]
     client.run_sim(3.0)
     hb = [m for m in client.since(mark, "HEARTBEAT") if m.get_srcComponent() == client.target[1]]
     out["armed_ground_heartbeat"] = heartbeat_fields(hb[-1]) if hb else None
@@ -498,6 +502,75 @@ def probe_arm_and_fly(client: Client, home: tuple[float, float, float]) -> dict:
     return out
 
 
+_FTP_HEAD = "<HBBBBBBI"
+
+
+def _ftp(client: Client, seq: int, session: int, opcode: int, offset: int = 0, size: int = 0,
+         data: bytes = b"", timeout_s: float = 3.0) -> list[tuple]:
+    """One FTP request; the replies answering it (header fields + data), until a burst completes."""
+    body = struct.pack(_FTP_HEAD, seq, session, opcode, size or len(data), 0, 0, 0, offset) + data
+    client.mav.file_transfer_protocol_send(0, *client.target, list(body.ljust(251, b"\0")))
+    out = []
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        m = client.wait(lambda m: m.get_type() == "FILE_TRANSFER_PROTOCOL", max(0.05, end - time.monotonic()))
+        if m is None:
+            break
+        raw = bytes(m.payload)
+        h = struct.unpack_from(_FTP_HEAD, raw)
+        if h[4] != opcode or (opcode == 5 and h[2] == 128 and h[7] != offset):
+            continue                    # another request's answer (a burst still arriving, a stale read)
+        out.append((*h, raw[12:12 + h[3]]))
+        if opcode != 15 or h[2] == 129 or h[5]:
+            break
+    return out
+
+
+def probe_ftp_params(client: Client) -> dict:
+    """MAVLink FTP as MAVProxy uses it: @PARAM/param.pck (open, burst read, read), a missing file, an
+    unknown opcode. The file is decoded with MAVProxy's own decoder."""
+    from MAVProxy.modules.lib.param_ftp import ftp_param_decode
+
+    out: dict = {}
+    opened = _ftp(client, 10, 3, 4, data=b"@PARAM/param.pck")
+    out["open"] = None if not opened else {"opcode": opened[0][2], "session": opened[0][1], "size": opened[0][3]}
+    length = struct.unpack("<I", opened[0][8][:4])[0] if opened and opened[0][2] == 128 else 0
+    # burst reads from where the last burst ended (as MAVProxy does): ArduPilot ends a burst every
+    # so many packets, and answers a plain ReadFile of this file with a NAK (measured)
+    content = bytearray()
+    seq, tries = 11, 0
+    while length and tries < 50:
+        burst = _ftp(client, seq, 3, 15, len(content), 239)
+        seq, tries = (seq + 1) & 0xFFFF, tries + 1
+        before = len(content)
+        for h in burst:
+            if h[2] == 128 and h[7] == len(content):
+                content += h[8]
+        if burst and burst[-1][2] == 129:
+            out["burst_stopped_by"] = burst[-1][8][0]
+            break
+        if len(content) == before:
+            break
+    eof = _ftp(client, seq, 3, 5, length, 239)
+    out["eof_nak"] = eof[0][8][0] if eof and eof[0][2] == 129 else None
+    out["terminate"] = [h[2] for h in _ftp(client, seq + 1, 3, 1)]
+    missing = _ftp(client, seq + 2, 4, 4, data=b"/no/such/file")
+    out["missing_file_nak"] = missing[0][8][0] if missing and missing[0][2] == 129 else None
+    unknown = _ftp(client, seq + 3, 4, 200)
+    out["unknown_opcode_nak"] = unknown[0][8][0] if unknown and unknown[0][2] == 129 else None
+    out["length"] = length
+    out["read"] = len(content)
+    # the size OpenFileRO reports is an upper bound on ArduPilot (16812 for 15617 bytes): read to EOF
+    decoded = ftp_param_decode(bytes(content)) if content else None
+    if decoded is None:
+        out["params"] = None
+        return out
+    table = {name.decode(): (value, ptype) for name, value, ptype in decoded.params}
+    out["count"] = len(table)
+    out["params"] = {n: table.get(n) for n in PROBED_PARAMS}
+    return out
+
+
 def named_type(t: Optional[int]) -> str:
     if t is None:
         return "none"
@@ -514,7 +587,8 @@ def run_all(client: Client, home: tuple[float, float, float], include: Iterable[
     """Every probe in order (the flight and REQUEST_DATA_STREAM last: they change the vehicle)."""
     out: dict = {}
     steps = [("boot", lambda: probe_boot(client)), ("streams", lambda: probe_streams(client)),
-             ("params", lambda: probe_params(client)), ("autopilot_version", lambda: probe_autopilot_version(client)),
+             ("params", lambda: probe_params(client)), ("ftp_params", lambda: probe_ftp_params(client)),
+             ("autopilot_version", lambda: probe_autopilot_version(client)),
              ("timesync", lambda: probe_timesync(client)), ("request_message", lambda: probe_request_message(client)),
              ("message_interval", lambda: probe_message_interval(client)),
              ("mission_home", lambda: probe_mission_home(client, home)),

@@ -279,3 +279,19 @@ def test_statustexts_are_arduplane_texts(ap, sim_obs):
     assert sim_obs["boot"]["texts"]
     assert sim_obs["flight"]["arm_texts"] == ap["flight"]["arm_texts"] == ["Throttle armed"]
     assert sim_obs["ground_commands"]["mode_texts"] == ap["ground_commands"]["mode_texts"]
+
+
+def test_parameter_file_over_ftp(ap, sim_obs):
+    # MAVProxy's first way to the parameters: MAVLink FTP of @PARAM/param.pck (decoded with its own decoder)
+    a, b = ap["ftp_params"], sim_obs["ftp_params"]
+    for key in ("open", "burst_stopped_by", "eof_nak", "terminate", "missing_file_nak", "unknown_opcode_nak"):
+        assert b[key] == a[key], key
+    assert b["read"] == b["length"] > 6 and a["read"] > 6
+    for name, got in b["params"].items():
+        want = a["params"][name]
+        assert (got is None) == (want is None), name
+        if got is not None:
+            assert got[1] == want[1], name                                    # the same packed type
+            if name not in KNOWN_VALUE_DIFFERENCES:
+                assert got[0] == pytest.approx(want[0], rel=1e-6), name
+    assert b["count"] == sim_obs["params"]["count"]                         # the same set as PARAM_VALUE
