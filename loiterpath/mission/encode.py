@@ -37,7 +37,9 @@ Encodings (``docs/encodings.md`` has the reasoning):
       10 deg further round the turn so the 10 deg test fires at the arc's end; its acceptance
       radius covers the distance back, so it completes at once and the next loiter (or the
       target) starts at the junction. Before a turn reversal the marker is turned
-      ``REVERSAL_LEAD_DEG`` less far round: the loiter is left early for the bank reversal;
+      ``REVERSAL_LEAD_DEG`` less far round: the loiter is left early for the bank reversal; so is
+      a last arc that turns against the target circle (``FINAL_REVERSAL_LEAD_DEG``: on ArduPlane
+      SITL the late reversal swung 10-15 m outside the circle and made the capture 5-6 s late);
     * a first arc shorter than ``MIN_FIRST_LOITER_SWEEP_DEG`` followed by a straight is a
       ``NAV_WAYPOINT`` at its end (the chord), not a loiter (a few degrees' entry error would
       cost a whole extra circle).
@@ -141,6 +143,8 @@ START_ACCEPT_M = 0.0
 #: RL paths at 52 m turns (calm air): 0 deg 10-67 m RMS (one flew an extra circle), 8-12 deg
 #: 3.1-3.6 m RMS, 15-20 deg 3.9-5.0 m; 10 deg is about 0.4 s of flight at 23.5 m/s.
 REVERSAL_LEAD_DEG = 10.0
+#: The same lead for a last arc that turns against the target circle (the bank reverses into it).
+FINAL_REVERSAL_LEAD_DEG = 10.0
 #: A straight's end pushed ahead (a straight shorter than EXIT_TARGET_DISTANCE_M after an arc) is
 #: moved towards the arc's side by this fraction of (flown - nav radius) x push / 200 m: ArduPlane
 #: master measures the exit bearing from the aircraft projected onto the nav circle, inside the
@@ -264,12 +268,15 @@ def straight_end_acceptance_m(lead_m: float, arc_commanded_radius_m: float, turn
 
 
 def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_nav_radius_m: float,
-              autopilot: str = "ardupilot", lead_m: float = 0.0) -> tuple[_Rows, np.ndarray]:
+              autopilot: str = "ardupilot", lead_m: float = 0.0,
+              final_turn: Optional[str] = None) -> tuple[_Rows, np.ndarray]:
     """Items of the ``arcs`` encoding for ``path`` (no home, no target) and the junction points.
 
     ``alt_at(s)`` gives the altitude (m above home) at arc length ``s``; the commanded radius is
     put in each loiter, the nav radius places the exit markers. ``lead_m`` (m) is the acceptance
     radius of straight ends (see :func:`straight_end_acceptance_m`; 0 = ArduPlane's automatic).
+    ``final_turn`` ("R" for a clockwise target circle, "L" counter-clockwise, None unknown): a last
+    arc turning the other way is left ``FINAL_REVERSAL_LEAD_DEG`` early, for the bank reversal.
     Returns the rows and an (n, 3) array of junction x, y, altitude after the start.
     """
     rows = _Rows()
@@ -325,6 +332,8 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
         ux, uy = (x1 - cx) / rho, (y1 - cy) / rho
         reverses = not last and segs[i + 1].kind not in ("S", seg.kind) and loiter_kinds[i + 1]
         early = math.radians(REVERSAL_LEAD_DEG) if reverses else 0.0
+        if last and final_turn is not None and final_turn != seg.kind:
+            early = math.radians(FINAL_REVERSAL_LEAD_DEG)
         th_m = th1 - sign * (lead - early)  # R (cw) turns to smaller math headings
         mx = cx + mid * ux + reach * math.cos(th_m)
         my = cy + mid * uy + reach * math.sin(th_m)
@@ -391,7 +400,8 @@ def encode(path: DubinsPath, frame: LocalFrame, target: Target, *, encoding: str
             raise InputError("the arcs encoding needs the arcs' commanded and nav radii")
         rows, pts = arcs_rows(path, alt_at, arc_commanded_radius_m=arc_commanded_radius_m,
                               arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot,
-                              lead_m=STRAIGHT_END_LEAD_S * float(groundspeed_ms))
+                              lead_m=STRAIGHT_END_LEAD_S * float(groundspeed_ms),
+                              final_turn="R" if target.direction == "cw" else "L")
     else:
         if sampling is None:
             raise InputError("the waypoints encoding needs a sampling of the path")

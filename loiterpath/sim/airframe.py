@@ -16,13 +16,16 @@ Airspeed: the autopilot holds its airspeed *reading* at the target; the simulate
 
 Roll response (calibrated against ArduPlane SITL, see docs/sim-fidelity.md): the roll angle follows
 the commanded bank through a first-order lag (0.2 s) and a roll-rate limit (120 deg/s), fitted to
-SITL's corner cut and overshoot; in a sustained turn it settles short of the command,
-``tan(roll) = roll_tracking * tan(nav_roll)``: the lateral acceleration achieved is a fixed fraction
-of the demand. That fraction is inferred, not measured: one value (0.737) reproduces all five SITL
-loiter radii (two periods, two altitudes, 80-150 m) through ArduPlane's own loiter law, whose
-circle-tracking PD term must then supply the missing acceleration from an outward radial error.
-(Whether SITL's shortfall is a steady roll error or an uncoordinated turn was not checked; the
-effect on the ground track is the same.)
+SITL's corner cut and overshoot, and settles on the command (``roll_tracking`` 1: SITL's ATTITUDE
+roll matches its NAV_CONTROLLER_OUTPUT nav_roll within about 1 deg in sustained turns). The turn
+it flies at that bank falls short of a coordinated one: the lateral acceleration achieved is
+``turn_efficiency * g * tan(roll)``. That fraction is inferred from the ground track: one value
+(0.737) reproduces all five SITL loiter radii (two periods, two altitudes, 80-150 m) through
+ArduPlane's own loiter law, whose circle-tracking PD term must then supply the missing
+acceleration from an outward radial error. (Earlier versions put the same fraction into the roll
+angle; the ground track is the same in steady turns, but a bank reversal then had less angle to
+cover than SITL's: the arrival matrix's reversal start (near-cw) flew 7.4 m RMS here against SITL's
+11.7-13.0 m, and 10.8-11.8 m with the full bank.)
 """
 
 from __future__ import annotations
@@ -47,7 +50,8 @@ class AirframeModel:
 
     roll_tau_s: float = 0.2            # first-order roll response time constant (fitted, see docs)
     roll_rate_max_dps: float = 120.0   # roll-rate limit, deg/s
-    roll_tracking: float = 0.737       # steady-state tan(roll)/tan(nav_roll) in a sustained turn
+    roll_tracking: float = 1.0         # steady-state tan(roll)/tan(nav_roll) in a sustained turn
+    turn_efficiency: float = 0.737     # lateral acceleration achieved / g tan(roll)
     airspeed_sensor_ratio: float = 0.9675  # airspeed reading / true EAS (the autopilot holds the reading)
     speed_tau_s: float = 2.0           # airspeed response time constant
     accel_max: float = 3.0             # |d(EAS)/dt| limit in flight
@@ -216,8 +220,8 @@ class Airframe:
         tas = eas * self._e2t
         if tas < 1.0:
             tas = 1.0
-        # coordinated turn: yaw rate g tan(roll) / V (clockwise for + roll)
-        yaw = (self.yaw - GRAVITY_MSS * math.tan(roll) / tas * dt) % _TWO_PI
+        # turn: yaw rate turn_efficiency g tan(roll) / V (clockwise for + roll)
+        yaw = (self.yaw - m.turn_efficiency * GRAVITY_MSS * math.tan(roll) / tas * dt) % _TWO_PI
         self.yaw = yaw
         g = self._gust
         vx = eas * self._e2t * math.cos(yaw) + self.wind_e + g[0]

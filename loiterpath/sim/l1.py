@@ -301,7 +301,7 @@ def steady_loiter_radius(radius_cmd_m: float, *, speed_tas_ms: float, eas2tas: f
 
     On the circle the loiter law demands ``V^2/R + Kx (R - r_s)`` (``Kx = (2 pi / period)^2``,
     ``r_s`` the EAS2TAS^2-scaled radius) and the airframe achieves ``roll_tracking`` of that lateral
-    acceleration, which must equal ``V^2 / R``. Two limits make tight circles larger: the capture law
+    acceleration (the airframe model's ``turn_efficiency``), which must equal ``V^2 / R``. Two limits make tight circles larger: the capture law
     takes over when it asks for less (at most ``4 pi damping V / period``), and the roll limit.
     """
     v = speed_tas_ms

@@ -11,7 +11,8 @@ from loiterpath.dubins.path import DubinsPath, Segment
 from loiterpath.errors import InputError
 from loiterpath.geo import LocalFrame
 from loiterpath.mission.encode import (
-    EXIT_LEAD_DEG, EXIT_TARGET_DISTANCE_M, REVERSAL_LEAD_DEG, Target, arcs_rows, check_encoding,
+    EXIT_LEAD_DEG, EXIT_TARGET_DISTANCE_M, FINAL_REVERSAL_LEAD_DEG, REVERSAL_LEAD_DEG, Target, arcs_rows,
+    check_encoding,
     default_encoding, encode,
 )
 from loiterpath.mission.items import (
@@ -146,11 +147,12 @@ def _old_exit_angle(centre, direction_cw, flown, start_phi, target_xy, wp_loiter
     return math.inf
 
 
+@pytest.mark.parametrize("final", [None, "R", "L"])
 @pytest.mark.parametrize("word,lengths", [("RLR", [80.0, 200.0, 50.0]), ("LSR", [60.0, 400.0, 90.0]),
                                           ("RSL", [150.0, 40.0, 120.0]), ("LR", [90.0, 130.0])])
-def test_arc_exits_where_the_arc_ends(word, lengths):
+def test_arc_exits_where_the_arc_ends(word, lengths, final):
     path = path_of(word, lengths)
-    rows, _ = arcs_rows(path, alt_at, arc_commanded_radius_m=ARC_CMD, arc_nav_radius_m=NAV)
+    rows, _ = arcs_rows(path, alt_at, arc_commanded_radius_m=ARC_CMD, arc_nav_radius_m=NAV, final_turn=final)
     segs, poses, centres = path.segments, path.junctions, path.arc_centers()
     arc_rows = [i for i, r in enumerate(rows.roles) if r == "arc"]
     arc_segs = [i for i, s in enumerate(segs) if s.kind != "S"]
@@ -166,8 +168,11 @@ def test_arc_exits_where_the_arc_ends(word, lengths):
         if rows.roles[nxt] == "arc-exit":
             # the marker sits between the flown and the nav circle: within a few degrees either way
             # of the arc's end, or of REVERSAL_LEAD_DEG before it when the next arc turns the other way
+            # (a last arc: FINAL_REVERSAL_LEAD_DEG before it when the target circle turns the other way)
             reverses = si + 1 < len(segs) and segs[si + 1].kind not in ("S", segs[si].kind)
             want = REVERSAL_LEAD_DEG if reverses else 0.0
+            if si == len(segs) - 1 and final is not None and final != segs[si].kind:
+                want = FINAL_REVERSAL_LEAD_DEG
             assert abs(early - want) < 4.0, (word, si, early)
             late = math.degrees(_old_exit_angle((cx, cy), segs[si].kind == "R", RHO, start_phi,
                                                 (rows.x[nxt], rows.y[nxt])) - sweep)

@@ -206,6 +206,12 @@ class ArduPlaneMatrix:
         self.sitl.start(timeout_s=120.0)
         self.link = connect(self.sitl.connection_string, timeout_s=30.0)
         request_telemetry(self.link, 10.0)
+        from loiterpath.link import request_message_interval
+        for name in ("ATTITUDE", "NAV_CONTROLLER_OUTPUT"):  # for the .tlog: roll and item switches
+            try:
+                request_message_interval(self.link, name, 10.0)
+            except Exception:  # noqa: BLE001 (diagnostics only)
+                pass
         e = self.e2e
         hold = e.SENSOR_FRAME.to_geodetic(-1400.0 + 300.0, -1400.0 + 300.0)
         from loiterpath.demo import takeoff_mission
@@ -214,10 +220,22 @@ class ArduPlaneMatrix:
         set_current(self.link, 1)
         set_mode(self.link, "AUTO")
         arm_with_retry(self.link, timeout_s=120.0)
-        if self.wind_spd > 0:
+        for attempt in range(3):
+            try:
+                self._wait(lambda s: s.alt_rel_m > 30.0, 120.0, "take off")
+                break
+            except RuntimeError:
+                if attempt == 2:
+                    raise
+                # seen now and then: still on the ground after 2 min; start the takeoff again
+                self._upload(mission)
+                set_current(self.link, 1)
+                set_mode(self.link, "AUTO")
+                arm_with_retry(self.link, timeout_s=60.0)
+        self._wait(lambda s: s.alt_rel_m > e.ALT_M - 15.0, 300.0, "climb")
+        if self.wind_spd > 0:  # once airborne: SITL ramps it in
             self.set_param("SIM_WIND_DIR", self.wind_from)
             self.set_param("SIM_WIND_SPD", self.wind_spd)
-        self._wait(lambda s: s.alt_rel_m > e.ALT_M - 15.0, 300.0, "climb")
         return self
 
     def stop(self) -> None:
@@ -281,13 +299,17 @@ class ArduPlaneMatrix:
 
     def _wait(self, pred, vehicle_s: float, what: str):
         t0 = None
+        last = None
         for s in self._samples(vehicle_s / self.speedup * 3.0 + 60.0):
+            last = s
             t0 = s.time_s if t0 is None else t0
             if pred(s):
                 return s
             if s.time_s - t0 > vehicle_s:
                 break
-        raise RuntimeError(f"ArduPlane did not {what} in time")
+        where = "" if last is None else (f" (last: {last.alt_rel_m:.0f} m up, mode {last.mode}, "
+                                         f"{last.groundspeed_ms:.0f} m/s)")
+        raise RuntimeError(f"ArduPlane did not {what} in time{where}")
 
     # ------------------------------------------------------------------ staging
     def stage(self, sc, depart_lead_s: float = 0.5, straight_along_m: Optional[float] = None):
@@ -513,6 +535,14 @@ def switch_pose(series: dict, start_s: float):
     return float(lat), float(lon), math.degrees(math.atan2(x1 - x0, y1 - y0)) % 360.0
 
 
+def first_plan_seq(plan) -> int:
+    """The seq the plan's own items start at: 1, or after the running hold that ``fly`` keeps
+    at the front of the mission while it hands over (items beyond the plan's roles)."""
+    roles = plan.extra.get("item_roles") if isinstance(plan.extra, dict) else None
+    n = len(plan.mission.items)
+    return 1 + max(0, n - len(roles)) if roles else 1
+
+
 def fly_sim(sc, plan, wind, *, model=None, params=None, naive: bool = True, secs: Optional[float] = None,
             at=None):
     """Fly ``plan``'s mission on the embedded simulator from its start pose (or ``at``, see
@@ -530,7 +560,7 @@ def fly_sim(sc, plan, wind, *, model=None, params=None, naive: bool = True, secs
     v = sim_at_plan_start(sc, plan, wind, model=model, params=params, at=at)
     t0 = v.time_s
     v.load_mission(list(plan.mission.items))
-    v.set_current(1)
+    v.set_current(first_plan_seq(plan))
     v.set_mode(AUTO)
     track = Track.from_states(v.run(t0 + secs, 0.1), source="sim")
     rep = check_track(plan, track, start_time_s=t0)
@@ -584,3 +614,42 @@ def free_instance(lo: int = 1, hi: int = 255) -> int:
         if ok:
             return n
     raise RuntimeError("no free SITL instance in 1..255")
+
+
+def switch_time_from_tlog(tlog, first_seq: int, estimate_s: float, window_s: float = 4.0) -> Optional[float]:
+    """Vehicle time (s) at which ArduPlane started the plan's first item, from a .tlog: the first
+    NAV_CONTROLLER_OUTPUT after ``estimate_s - window_s`` whose target (wp_dist) jumps while
+    MISSION_CURRENT then reports ``first_seq``; else the first MISSION_CURRENT of ``first_seq`` in
+    the window (coarser: its stream rate). Times are the latest time_boot_ms seen before each
+    message. None when neither is found."""
+    from pymavlink import mavutil
+
+    m = mavutil.mavlink_connection(str(tlog))
+    t = None
+    jumps = []
+    prev = None
+    cur_t = None
+    try:
+        while True:
+            msg = m.recv_match(type=["ATTITUDE", "GLOBAL_POSITION_INT", "NAV_CONTROLLER_OUTPUT", "MISSION_CURRENT"])
+            if msg is None:
+                break
+            tp = msg.get_type()
+            if tp in ("ATTITUDE", "GLOBAL_POSITION_INT"):
+                t = msg.time_boot_ms / 1000.0
+                continue
+            if t is None or t < estimate_s - window_s or t > estimate_s + window_s:
+                continue
+            if tp == "NAV_CONTROLLER_OUTPUT":
+                if prev is not None and abs(msg.wp_dist - prev) > 25.0:
+                    jumps.append(t)
+                prev = msg.wp_dist
+            elif tp == "MISSION_CURRENT" and msg.seq == first_seq and cur_t is None:
+                cur_t = t
+                break
+    finally:
+        m.close()
+    if cur_t is None:
+        return None
+    before = [j for j in jumps if j <= cur_t + 0.05]
+    return before[-1] if before else cur_t

@@ -1,13 +1,15 @@
 """A representative part of the arrival matrix flown on real ArduPlane SITL, against the targets.
 
 The whole matrix (every arrival scenario, calm and 5/8 m/s winds from two directions) is
-``benchmarks/bench_arrival.py --arduplane``; CI flies a small subset: a hold start whose path
-reverses its turn (RL), and a start inside the target circle in a 5 m/s wind. Each flight:
-``fly_to_sensor`` from the staged start, then the naive single ``NAV_LOITER_TURNS`` from the plan's
-own start pose. Targets (issue 13): captured in the planned direction; transit cross-track RMS
-<= 5 m and max <= 15 m; flown radius within 2 % of the asked; captured no later than 3 s after the
-plan's capture time; no later after the optimum than the naive mission is after its own.
-Skipped, saying why, without ARDUPLANE. Wall time: about 2-3 minutes per scenario at speed-up 4.
+``benchmarks/bench_arrival.py --arduplane``; CI flies a small subset: a start inside the target
+circle out of a hold turning the other way (LSL, calm), with the naive single ``NAV_LOITER_TURNS``
+flown from the plan's own start pose, and a straight start 1.3 km out in a 5 m/s crosswind whose
+last arc reverses the bank into the circle (RSL into clockwise; the case the final reversal lead
+fixed: 5.5 s late before). Targets (issue 13): captured in the planned direction; transit
+cross-track RMS <= 5 m and max <= 15 m; flown radius within 2 % of the asked; captured no later
+than 3 s after the plan's capture time; no later after the optimum than the naive mission is after
+its own. Skipped, saying why, without ARDUPLANE. Wall time at speed-up 4 on the shared 2-core box:
+about 2 min (hold start with the naive flight) and 2.5 min (straight start).
 """
 
 from __future__ import annotations
@@ -21,8 +23,8 @@ from _matrix_support import ArduPlaneMatrix, free_instance  # tests/sitl is on s
 pytestmark = [pytest.mark.sitl, pytest.mark.slow]
 
 SPEEDUP = float(os.environ.get("LOITERPATH_MATRIX_SPEEDUP", "4"))
-#: (scenario name, SIM_WIND_SPD m/s, SIM_WIND_DIR deg it comes from)
-CASES = [("near-ccw-hold-ccw", 0.0, 0.0), ("inside-either", 5.0, 270.0)]
+#: (scenario name, SIM_WIND_SPD m/s, SIM_WIND_DIR deg it comes from, fly the naive mission too)
+CASES = [("inside-ccw", 0.0, 0.0, True), ("outside-cw", 5.0, 270.0, False)]
 
 
 def _scenario(name):
@@ -33,10 +35,10 @@ def _scenario(name):
     return next(s for s in e2e.SCENARIOS if s.name == name)
 
 
-@pytest.mark.parametrize("name,wind_spd,wind_from", CASES, ids=[c[0] for c in CASES])
-def test_matrix_scenario_meets_targets_on_arduplane(arduplane_binary, name, wind_spd, wind_from):
+@pytest.mark.parametrize("name,wind_spd,wind_from,naive", CASES, ids=[c[0] for c in CASES])
+def test_matrix_scenario_meets_targets_on_arduplane(arduplane_binary, name, wind_spd, wind_from, naive):
     with ArduPlaneMatrix(arduplane_binary, free_instance(), SPEEDUP, wind=(wind_spd, wind_from)) as m:
-        row = m.row(_scenario(name), save_dir=None)
+        row = m.row(_scenario(name), naive=naive, save_dir=None)
     t = row.targets()
     summary = (f"{name}: rms {row.rms_m:.1f} m, max {row.max_m:.1f} m, R {row.radius_m} / {row.asked_m}, "
                f"late {row.late_s} s, naive late {row.naive_late_s} s, targets {t}")
@@ -44,4 +46,5 @@ def test_matrix_scenario_meets_targets_on_arduplane(arduplane_binary, name, wind
     assert t["rms<=5"] and t["max<=15"], summary
     assert t["R<=2%"], summary
     assert t["late<=3s"], summary
-    assert t["<=naive"] is not False, summary
+    if naive:
+        assert t["<=naive"], summary

@@ -1,11 +1,12 @@
 """The embedded simulator against real ArduPlane SITL on the same flight: fails when they drift apart.
 
-One arrival scenario is flown on ArduPlane with ``fly_to_sensor``; the embedded simulator then flies
-the very same plan from the pose where ArduPlane switched to it (same start condition: the same
-GUIDED hold, switched at the same point). The two cross-track series are compared over the
+One arrival scenario (a straight start 1.3 km out, RSL into a clockwise circle: a long straight,
+a reversal into the circle) is flown on ArduPlane with ``fly_to_sensor``; the embedded simulator
+then flies the very same plan from the pose where ArduPlane switched to it. The two cross-track series are compared over the
 transit (RMS of their difference, 0.2 s grid) and so are the capture times. Calibration target
-(docs/sim-fidelity.md): within 2 m RMS and 1 s; asserted with a margin for run-to-run scatter on a
-loaded machine (2.5 m, 1.5 s). Skipped, saying why, without ARDUPLANE.
+(docs/sim-fidelity.md): within 2 m RMS and 1 s (measured on this scenario: 0.6-0.8 m, 0.2-0.4 s);
+asserted with a margin for run-to-run scatter on a loaded machine (2.5 m, 1.5 s). Skipped, saying
+why, without ARDUPLANE. Wall time at speed-up 4: about 2.5 min.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from _matrix_support import ArduPlaneMatrix, fly_sim, free_instance, switch_pose
 pytestmark = [pytest.mark.sitl, pytest.mark.slow]
 
 SPEEDUP = float(os.environ.get("LOITERPATH_MATRIX_SPEEDUP", "4"))
-SCENARIO = "inside-ccw"
+SCENARIO = "outside-cw"
 XTRACK_DIFF_MAX_M = 2.5
 CAPTURE_DIFF_MAX_S = 1.5
 
