@@ -75,9 +75,15 @@ AUTOPILOT_CAPABILITIES = 62319           # MISSION_FLOAT/INT, COMMAND_INT, PARAM
 #                                          global position targets, terrain, fence, rally, compass cal, MAVLink 2
 FLIGHT_SW_VERSION = (4 << 24) | (7 << 16) | (0 << 8) | 0   # 4.7.0, type 0 = dev
 FLIGHT_CUSTOM_VERSION = b"2598e9d4"     # the ArduPilot commit whose answers are imitated
-#: STATUSTEXTs ArduPlane sends while booting (a subset), at these sim times (s).
-BOOT_TEXTS = ((0.5, "ArduPilot Ready"), (streams.GPS_FOUND_S, "GPS 1: detected u-blox"),
-              (streams.GPS_FOUND_S + 0.5, "EKF3 IMU0 is using GPS"), (streams.READY_S, "AHRS: EKF3 active"))
+#: STATUSTEXTs ArduPlane SITL sends while booting (those of its first IMU, barometer and airspeed
+#: sensor), at these sim times (s); "{elev}" is home's altitude.
+_G = streams.GPS_FOUND_S
+BOOT_TEXTS = ((0.2, "Barometer 1 calibration complete"), (0.3, "Airspeed 1 calibration started"),
+              (0.5, "ArduPilot Ready"), (0.6, "AHRS: DCM active"), (1.5, "Airspeed 1 calibrated"),
+              (_G, "GPS 1: detected u-blox"), (_G + 0.1, "EKF3 IMU0 initialised"),
+              (_G + 0.2, "EKF3 IMU0 tilt alignment complete"), (_G + 0.3, "EKF3 IMU0 MAG0 initial yaw alignment complete"),
+              (_G + 0.4, "EKF3 IMU0 origin set"), (_G + 0.5, "Field Elevation Set: {elev}m"),
+              (_G + 0.6, "EKF3 IMU0 is using GPS"), (streams.READY_S, "AHRS: EKF3 active"))
 #: Vehicle texts ArduPlane does not send (its own are "Throttle armed"/"Throttle disarmed", sent
 #: here; nothing on a mode change; "No such mode N" for a mode it lacks).
 _SILENT_TEXTS = frozenset({"Arming motors", "Disarming motors"})
@@ -457,7 +463,7 @@ class SimServer:
             self._on_vehicle_event(ev)
         self._sync_mission()
         while self._boot_texts and now >= self._boot_texts[0][0]:
-            text = self._boot_texts.pop(0)[1]
+            text = self._boot_texts.pop(0)[1].format(elev=int(round(self.vehicle.home[2])))
             self._broadcast_text(M.MAV_SEVERITY_INFO, text)
         if now >= self._next_home_s:
             # a disarmed ArduPlane re-sets home every few seconds and sends it each time
