@@ -41,8 +41,8 @@ from .geo import WGS84
 from .flow.follow import (CAPTURE_HEADING_DEG, CAPTURE_HOLD_S, CAPTURE_RADIUS_FRACTION,  # noqa: F401
                           CAPTURE_RADIUS_MIN_M, LOITER_COMMANDS, SWEEP_MARGIN_DEG, follow,
                           hold_follows, loiter_item_index, loiter_lap_time_s, on_circle)
-from .flow.handover import (StartError, Switch, keep_running_hold, send_time, start_error, switch_now,
-                            wait_until)
+from .flow.handover import (StartError, Switch, activation_from_telemetry, keep_running_hold, send_time,
+                            start_error, switch_now, wait_until)
 from .flow.linkmodel import LatencyEstimate, LinkModel, estimate_latency, measure_link, mission_round_trip
 from .flow.moment import HandoverMoment, PredictedPose, choose_moment, fit_hold, predict_pose
 from .flow.observe import (AircraftState, Observer, check_fresh, drain, fit_clock, measure_state,
@@ -161,6 +161,14 @@ def _warm_planner(make_plan, sensor_lat: float, sensor_lon: float, radius_m: flo
                   loiter_alt_m=100.0, direction="cw", home=(lat, lon, 0.0))
     except (InputError, OperationError, ValueError):
         pass  # the real plan reports what is wrong with the inputs
+
+
+def _refit(clock, samples, model):
+    """The clock fitted on ``samples`` when that works, else ``clock`` as it was."""
+    try:
+        return fit_clock(samples).with_downlink(model.downlink_min_s)
+    except OperationError:
+        return clock
 
 
 def _in_auto(link) -> bool:
@@ -296,6 +304,8 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                 lmission.set_current(link, handed.first_seq)
                 model = dataclasses.replace(model, rtt_cmd_s=min(model.rtt_cmd_s, time.monotonic() - t_sc))
                 prepared = True
+            # the clock again, on everything seen since the call: the longer baseline sharpens the rate
+            clock = _refit(clock, observer.samples, model)
             t_send = send_time(moment.vehicle_s, clock, model.uplink_s)
             if time.monotonic() <= t_send + LATE_TOLERANCE_S:
                 break
@@ -311,7 +321,17 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         waited = wait_until(link, t_send)
         observer.reached.clear()  # from here on, items of the new mission
         switch = dataclasses.replace(switch_now(link, in_auto=in_auto, first_seq=handed.first_seq, clock=clock),
-                                     waited_s=waited)
+                                     waited_s=waited, planned_send_s=t_send, moment_vehicle_s=moment.vehicle_s)
+        # time the activation by the vehicle's own MISSION_CURRENT when it streams it
+        wait_for_mc = time.monotonic() + max(0.3, 3.0 / (telemetry_hz * clock.rate))
+        active_v = None
+        while active_v is None and time.monotonic() < wait_for_mc:
+            link.recv(0.02)
+            active_v = activation_from_telemetry(observer.mission_current, switch.sent_s, in_auto=in_auto,
+                                                 first_seq=handed.first_seq, clock=clock)
+        if active_v is not None:
+            switch = dataclasses.replace(switch, active_vehicle_s=active_v, active_wall_s=clock.wall_at(active_v),
+                                         timed_by="MISSION_CURRENT")
         start_vehicle = switch.active_vehicle_s
         since = state.received_s
         latency = model.latency(n_items, moment.wall_s - since - model.plan_s - model.worst_upload_s(n_items),

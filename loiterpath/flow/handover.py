@@ -8,8 +8,13 @@
   other mode (PX4: HOLD) is not flying the mission: the upload changes nothing, the current item
   is set beforehand and the switch is the mode change to AUTO (PX4: MISSION).
 - **Switch at the moment.** The command leaves ``uplink_s`` (half the command round trip) before
-  the moment, by the vehicle clock. The vehicle acts on it about half way through its round trip:
-  that is the activation taken to measure where the aircraft really started.
+  the moment, by the vehicle clock (two copies: a lost one would cost a whole retry timeout).
+- **When it really switched.** ArduPilot's MISSION_CURRENT (asked for at the telemetry rate) says
+  it: ``seq`` moves to the new item, and ``mission_mode`` becomes 1 (``mission_state`` 3, active)
+  when AUTO starts the mission. The activation lies between the last message still showing the old
+  state and the first showing the new one (each mapped to the vehicle's send time by the clock);
+  without such messages, it is taken half way through the command's round trip (which a lost ACK
+  stretches: hence the telemetry first).
 """
 
 from __future__ import annotations
@@ -63,6 +68,9 @@ class Switch:
     active_vehicle_s: float
     waited_s: float
     via: str  # "set current" or "mode"
+    timed_by: str = "round trip"  # or "MISSION_CURRENT"
+    planned_send_s: float = math.nan  # when it was meant to leave (wall s): sent_s - this = lateness
+    moment_vehicle_s: float = math.nan  # when it was meant to take effect (vehicle s)
 
 
 def send_time(moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> float:
@@ -114,6 +122,37 @@ def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, retr
     active = 0.5 * (t_sent + t_ack)
     return Switch(sent_s=t_sent, acked_s=t_ack, active_wall_s=active, active_vehicle_s=clock.vehicle_at(active),
                   waited_s=0.0, via=via)
+
+
+def _sent_vehicle_s(clock: VehicleClock, received_wall_s: float) -> float:
+    """Vehicle time a message received at ``received_wall_s`` was sent, had it the least delay."""
+    return clock.vehicle_at(received_wall_s) - clock.rate * clock.downlink_s
+
+
+#: the widest bracket (vehicle s) of MISSION_CURRENT messages an activation is timed from
+BRACKET_MAX_S = 0.6
+
+
+def activation_from_telemetry(mission_current: Sequence[tuple[float, int, int, int]], sent_wall_s: float, *,
+                              in_auto: bool, first_seq: int, clock: VehicleClock) -> Optional[float]:
+    """Vehicle time the switch took effect, from MISSION_CURRENT (see the module doc), or None."""
+    def new(entry) -> bool:
+        _, seq, state, mode = entry
+        if in_auto:
+            return seq == first_seq
+        return seq == first_seq and (mode == 1 or state == 3)
+
+    old_at = None
+    for entry in mission_current:
+        if new(entry):
+            if entry[0] < sent_wall_s or old_at is None:
+                return None  # already "new" before the switch went out: this cannot time it
+            new_at = _sent_vehicle_s(clock, entry[0])
+            if new_at - old_at > BRACKET_MAX_S:
+                return None
+            return 0.5 * (old_at + new_at)
+        old_at = _sent_vehicle_s(clock, entry[0])
+    return None
 
 
 def position_at(samples: Sequence[Any], vehicle_s: float) -> Optional[tuple[float, float]]:

@@ -4,7 +4,9 @@ An upload of ``n`` items is ``n + 1`` request/item exchanges and the ACK; its ve
 ``n + 2`` exchanges: ``2 n + 3`` in all, each costing ``exchange_s`` of wall time (round trip plus
 both ends' processing, measured by a timed download of the vehicle's own mission, which has no
 side effect). The hand-over moment is chosen ``worst_upload_s`` ahead: the model times
-``WORST_FACTOR`` plus a fixed ``WORST_PAD_S``, so that a slow exchange or two still finish in time;
+``WORST_FACTOR``, plus two lost packets, plus a fixed ``WORST_PAD_S``, so that a slow exchange or a
+loss or two still finish in time (the exchange time is the median item interval of the download, so
+a loss there does not inflate it);
 when one does not, the flow plans again for a later moment (:mod:`.handover`) and learns the
 slower rate (:meth:`LinkModel.learn_upload`). See ``docs/handover.md``.
 """
@@ -20,6 +22,7 @@ from ..errors import OperationError
 
 WORST_FACTOR = 2.0
 WORST_PAD_S = 0.15
+LOSSES_COVERED = 2
 
 
 @dataclass(frozen=True)
@@ -81,10 +84,14 @@ class LinkModel:
         return (2 * items + 3) * self.exchange_s
 
     def worst_upload_s(self, items: int) -> float:
-        """The upload + verify time the moment is chosen to cover."""
+        """The upload + verify time the moment is chosen to cover: the expected time twice, plus
+        :data:`LOSSES_COVERED` lost packets (each costs the uploader's re-send interval, 10 x the
+        exchange time within 30..250 ms, and an exchange), plus a fixed pad."""
         if self.given_s is not None:
             return self.given_s
-        return WORST_FACTOR * self.upload_s(items) + WORST_PAD_S + 2 * self.rtt_cmd_s
+        resend = min(0.25, max(0.03, 10.0 * self.exchange_s))
+        losses = LOSSES_COVERED * (resend + self.exchange_s)
+        return WORST_FACTOR * self.upload_s(items) + losses + WORST_PAD_S + 2 * self.rtt_cmd_s
 
     def learn_upload(self, items: int, took_s: float) -> "LinkModel":
         """The model after an upload + verify of ``items`` took ``took_s``: never faster than seen. A
@@ -149,13 +156,18 @@ def measure_link(link, command_rtts: list[float], *, timeout_s: float = 1.5, ret
     current = None
     how = "probe"
     if calibration == "download":
+        stamps: list[float] = []
         t0 = time.monotonic()
         try:
-            current = lmission.download(link, timeout_s=timeout_s, retries=retries)
+            current = lmission.download(link, timeout_s=timeout_s, retries=retries,
+                                        progress=lambda done, total, what: stamps.append(time.monotonic()))
         except OperationError as exc:
             notes.append(f"calibration download failed ({exc}): upload latency modelled from probes")
         else:
-            exchange = max(exchange, (time.monotonic() - t0) / (len(current.items) + 1))
+            # the median item interval: one lost packet (a retry timeout) must not set the rate
+            gaps = [b - a for a, b in zip([t0] + stamps, stamps)]
+            # a short mission (home alone) gives two intervals: the probes make up the median
+            exchange = max(exchange, statistics.median(gaps if len(gaps) >= 3 else gaps + probes))
             how = "download"
     # the first commands of a session are cold (tens of ms under load); a warm exchange bounds them
     rtt_cmd = min(rtt_cmd, 2.0 * exchange)

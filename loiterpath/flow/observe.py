@@ -86,7 +86,9 @@ def fit_clock(samples: Sequence[Any]) -> VehicleClock:
     if dw <= 0.05:
         raise OperationError(f"position samples span only {dw * 1000:.0f} ms of wall time: cannot measure "
                              "the vehicle clock (were they queued?)")
-    rate = (ts[-1] - ts[0]) / dw
+    # least squares over every sample: receive-time jitter averages out (the ends alone carry it whole)
+    wm, tm = statistics.fmean(ws), statistics.fmean(ts)
+    rate = sum((w - wm) * (t - tm) for w, t in zip(ws, ts)) / sum((w - wm) ** 2 for w in ws)
     lo, hi = CLOCK_RATE_RANGE
     if not lo <= rate <= hi:
         raise OperationError(f"vehicle clock runs {rate:.3g} x the wall clock, outside {lo:g}..{hi:g}: the "
@@ -179,6 +181,8 @@ class Observer:
         self.samples: list = []        # every TelemetrySample, in order
         self.positions: list = []      # the GLOBAL_POSITION_INT messages behind them
         self.reached: list[int] = []
+        #: (received wall s, seq, mission_state, mission_mode) of every MISSION_CURRENT
+        self.mission_current: list[tuple[float, int, int, int]] = []
         self.wind_msg: Any = None      # the newest WIND (ArduPilot) or WIND_COV (PX4)
         self.wind_received_s: Optional[float] = None
         self._taken = 0
@@ -192,6 +196,9 @@ class Observer:
         elif mtype in ("WIND", "WIND_COV"):
             self.wind_msg = msg
             self.wind_received_s = time.monotonic()
+        elif mtype == "MISSION_CURRENT":
+            self.mission_current.append((time.monotonic(), int(msg.seq), int(getattr(msg, "mission_state", 0) or 0),
+                                         int(getattr(msg, "mission_mode", 0) or 0)))
         s = self.tracker.update(msg)
         if s is not None:
             last = self.samples[-1].time_s if self.samples else None
@@ -207,6 +214,7 @@ class Observer:
         self.samples.clear()
         self.positions.clear()
         self.reached.clear()
+        self.mission_current.clear()
         self.wind_msg = None
         self._taken = 0
 
