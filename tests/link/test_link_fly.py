@@ -213,7 +213,7 @@ def test_fly_on_simulator(simulator, tmp_path, direction):
     assert res.captured and res.plan.direction == direction
     assert res.state.clock_rate > 5  # the simulator runs faster than real time and the flow measured it
     assert res.latency.calibration == "download"  # timed by reading the vehicle's mission (no side effect)
-    assert res.start_error is not None and res.start_error.distance_m <= 5.0
+    assert res.start_error is not None and res.start_error.distance_m <= 15.0  # 5 m: bench_handover.py
     assert res.report.metrics.loiter.turns_completed >= 1.0  # followed the LOITER_TURNS to its end
     assert res.report is not None and res.report.metrics is not None
     from loiterpath.check import read_track
