@@ -65,6 +65,7 @@ from ..mission.items import (
     NON_INT_FRAME,
     Mission,
     MissionItem,
+    check_items,
 )
 from ..mission.quantize import float32
 from ..progress import ProgressCallback
@@ -404,6 +405,7 @@ def upload(link: Link, mission: Mission, *, timeout_s: float = 1.5, item_timeout
     mission's home convention does not match the vehicle's autopilot.
     """
     check_conventions(link, mission)
+    check_items(mission)  # before MISSION_COUNT: an item the wire cannot carry must not truncate the vehicle's
     if timeout_s <= 0 or item_timeout_s <= 0 or retries < 0 or not not_ready_s >= 0:
         raise InputError("timeouts must be > 0 s, not_ready_s >= 0 and retries >= 0")
     count = len(mission.items)

@@ -301,3 +301,20 @@ def test_compare_items_storage_rules():
                                            lon_deg=2.0, alt_m=50.0), "ardupilot") == []
     assert compare_items(frac, MissionItem(18, frame=3, param1=0.0, param3=310.0, lat_deg=1.0,
                                            lon_deg=2.0, alt_m=50.0), "ardupilot")
+
+
+@pytest.mark.parametrize("bad", [dict(command=70000), dict(lat_deg=float("nan")), dict(lon_deg=200.0)])
+def test_an_item_the_wire_cannot_carry_is_refused_before_anything_is_sent(linked, bad):
+    """Reproduction (issue 15): a hand-built item with command 70000 or a NaN latitude died in the
+    MAVLink encoder (struct.error / ValueError), after MISSION_COUNT had truncated the vehicle's mission."""
+    from dataclasses import replace
+
+    from loiterpath.errors import InputError
+
+    peer, link = linked()
+    mission = make_mission(3)
+    items = list(mission.items)
+    items[2] = replace(items[2], **bad)
+    with pytest.raises(InputError, match="item 2"):
+        upload(link, type(mission)(tuple(items), autopilot=mission.autopilot), **FAST)
+    assert peer.upload_count is None or peer.upload_count == 0
