@@ -106,3 +106,23 @@ def test_tour_json_is_a_mission_file_for_upload(tmp_path):
     from loiterpath.errors import InputError
     with pytest.raises(InputError, match="bad.json"):
         read_mission(bad)
+
+
+def test_cli_help_has_an_example(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["tour", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "example:" in out and "lat,lon,radius_m,turns,direction,alt_m" in out
+
+
+def test_cli_return_on_px4(tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    csv.write_text(CSV)
+    out = tmp_path / "t.plan"
+    rc = main(["tour", "--from", "-35.3632,149.1652,120", "--heading", "250", "--airspeed", "22",
+               "--bank-limit", "45", "--sensors", str(csv), "--autopilot", "px4", "--end", "return",
+               "-o", str(out), "-q"])
+    assert rc == 0 and capsys.readouterr().out == ""
+    m = read_mission(out)
+    assert sum(it.command == MAV_CMD_NAV_LOITER_TIME for it in m.items) == 4
