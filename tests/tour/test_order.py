@@ -101,7 +101,7 @@ def test_heuristic_tour_is_a_valid_tour_not_worse_than_nearest_neighbour():
     h = plan_tour((0.0, 0.0, 0.0), loiters, RHO, method="heuristic", time_limit_s=0.5)
     nn = plan_tour((0.0, 0.0, 0.0), loiters, RHO, method="nearest")
     assert sorted(h.order) == list(range(30)) and sorted(nn.order) == list(range(30))
-    assert h.length_m <= nn.length_m
+    assert h.length_m <= nn.length_m * (1 + 1e-9)  # it starts from the better of several orders, nearest-neighbour included
 
 
 def test_bad_input_is_refused():
