@@ -262,3 +262,21 @@ def test_tcp_refused_is_connection_failed():
     s.close()  # nothing listens there now
     with pytest.raises(ConnectionFailed, match="cannot open"):
         connect(f"tcp:127.0.0.1:{port}", timeout_s=1.0)
+
+
+def test_fly_hands_over_to_a_px4_peer(peer_factory):
+    """PX4 (the protocol peer as PX4, holding in AUTO.LOITER): no home item, the mission set current at
+    0 and the switch is the mode change to MISSION; the upload in HOLD changes nothing before it."""
+    from loiterpath.fly import fly_to_sensor
+    from loiterpath.link import connect
+    from loiterpath.link.vehicle import px4_custom_mode
+
+    peer = peer_factory(autopilot="px4", params={"FW_R_LIM": 50.0, "FW_AIRSPD_TRIM": 22.0},
+                        mode=px4_custom_mode(4, 3), speed_ms=22.0, speedup=30.0, telemetry_hz=30.0)
+    with connect(peer.connection_string, timeout_s=5) as link:
+        res = fly_to_sensor(link, sensor_lat=HOME[0] + 0.008, sensor_lon=HOME[1] + 0.004, radius_m=150,
+                            loiter_alt_m=100, direction="cw", until="capture", check=False, capture_timeout_s=5.0,
+                            state_window_s=0.5)
+    assert res.upload.verified and not res.plan.mission.has_home
+    assert res.switch.via == "mode" and peer.mode == px4_custom_mode(4, 4)
+    assert res.start_error is not None and res.start_error.distance_m <= 15.0
