@@ -307,6 +307,26 @@ def print_side_by_side(triples, out=sys.stdout):
               "transit; dcap = simulator - ArduPlane capture time (s)\n")
 
 
+def print_markdown(triples, out=sys.stdout):
+    """The side-by-side table as Markdown (docs/sim-fidelity.md)."""
+    def f(v, fmt="{:.1f}"):
+        return "-" if v is None else fmt.format(v)
+
+    names = ("direction", "rms<=5", "max<=15", "R<=2%", "late<=3s", "<=naive")
+    out.write("| scenario | wind | path | ArduPlane RMS / max (m) | late (s) | R err | naive late (s) | targets missed "
+              "| simulator RMS / max (m) | late (s) | dXT (m) | dcap (s) |\n|" + "---|" * 12 + "\n")
+    for r, s, d in triples:
+        t = r.targets()
+        missed = ", ".join(k for k in names if t[k] is False) or "none"
+        rerr = None if r.radius_m is None else 100.0 * (r.radius_m - r.asked_m) / r.asked_m
+        dcap = None if (s is None or s.flown_s is None or r.flown_s is None) else s.flown_s - r.flown_s
+        wind = "calm" if r.wind_spd_ms == 0 else f"{r.wind_spd_ms:g} m/s from {r.wind_from_deg:g}"
+        out.write(f"| {r.name} | {wind} | {r.word} | {r.rms_m:.1f} / {r.max_m:.1f} | {f(r.late_s)} | "
+                  f"{f(rerr, '{:+.1f}')} % | {f(r.naive_late_s)} | {missed} | "
+                  f"{f(None if s is None else s.rms_m)} / {f(None if s is None else s.max_m)} | "
+                  f"{f(None if s is None else s.late_s)} | {f(d)} | {f(dcap, '{:+.1f}')} |\n")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  epilog="example: bench_arrival.py --arduplane --winds 5@270,8@0 --jobs 2",
@@ -323,6 +343,7 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="SITL processes at once (1 or 2)")
     ap.add_argument("--rows", default="arrival-matrix.jsonl", help="where --arduplane appends its rows")
     ap.add_argument("--from-rows", default=None, metavar="FILE", help="print the side-by-side table of FILE")
+    ap.add_argument("--markdown", action="store_true", help="print the side-by-side table as Markdown")
     a = ap.parse_args(argv)
     if a.from_rows is not None or a.arduplane is not None:
         rows_path = Path(a.from_rows or a.rows)
@@ -340,8 +361,12 @@ def main(argv=None) -> int:
         elif not rows_path.is_file():
             sys.stderr.write(f"bench_arrival: {rows_path} does not exist\n")
             return 2
+        triples = side_by_side(rows_path)
+        if a.markdown:
+            print_markdown(triples)
+            return 0
         print(f"ArduPlane SITL and the embedded simulator, same plans from the same poses ({rows_path})")
-        print_side_by_side(side_by_side(rows_path))
+        print_side_by_side(triples)
         return 0
     if a.wind is None:
         scs = [s for s in SCENARIOS if s.wind_en == (0.0, 0.0)]

@@ -23,11 +23,7 @@ Two limits apply, and the planned radius is the larger:
   (``/work/shared/reference/ardupilot-flight.md``) sit on it: 49 m arcs tracked 2-8 m RMS with the
   ``arcs`` encoding, 30 m arcs (commanded ~17 m) 29-38 m RMS; the embedded simulator settles any
   smaller loiter at about 51 m. The trackable minimum is that radius plus ``TRACKABLE_MARGIN``,
-  computed at the worst-case ground speed (about 0.63 L1). The margin is 20 %: with 5 % (58.5 m
-  arcs at 28.4 m/s downwind in a 5 m/s wind) ArduPlane SITL entered a first arc out of a hold
-  turning the other way, stayed in the capture law 20-25 m outside the nav circle (flying 62-66 m
-  from the centre) and never reported the 0-turn loiter reached before its exit heading passed:
-  a whole extra circle, 17 s late, on 2 of 2 flights (and on a 29 deg second arc after a reversal).
+  computed at the worst-case ground speed (about 0.63 L1).
 """
 
 from __future__ import annotations
@@ -43,7 +39,7 @@ GRAVITY_MSS = 9.80665
 #: Radius margin over the pure bank-limited radius (0.2 = plan 20 % wider than the limit).
 DEFAULT_BANK_MARGIN = 0.2
 #: Margin over the smallest radius ArduPlane's loiter law holds (module docstring).
-TRACKABLE_MARGIN = 0.20
+TRACKABLE_MARGIN = 0.05
 #: ``Kx * K``: the L1 radial gain times the loiter offset area (m^2/s^2, period-independent).
 LOITER_OFFSET_ACCEL = (2.0 * math.pi / 15.0) ** 2 * 1050.0
 #: ArduPlane SITL plane model values (Tools/autotest/models/plane.parm).

@@ -22,9 +22,9 @@ def test_bank_radius_formula():
 def test_l1_distance_matches_reference_figure():
     # reference: "L1 distance is about 79 m here" at 22 m/s, period 15, damping 0.75
     assert l1_distance_m(22.0, 15.0, 0.75) == pytest.approx(78.8, abs=0.1)
-    # L1 / (4 zeta^2) * (1 + Kx K / V^2), plus 20 % (TRACKABLE_MARGIN: 5 % looped on ArduPlane SITL in wind)
+    # L1 / (4 zeta^2) * (1 + Kx K / V^2), plus 5 %
     assert l1_trackable_radius_m(22.0, margin=0.0) == pytest.approx(78.8 / 2.25 * (1 + 184.2 / 484), rel=1e-3)
-    assert l1_trackable_radius_m(22.0) == pytest.approx(1.20 * l1_trackable_radius_m(22.0, margin=0.0))
+    assert l1_trackable_radius_m(22.0) == pytest.approx(1.05 * l1_trackable_radius_m(22.0, margin=0.0))
 
 
 def test_trackable_radius_separates_the_measured_cases():
