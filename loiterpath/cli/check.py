@@ -13,6 +13,7 @@ examples:
   loiterpath check --plan plan.json --track flight.tlog
   loiterpath check --plan plan.json --track 00000012.BIN -o report.json --plot report.png
   loiterpath check --plan plan.json --track track.csv --transit-rms 8 --capture-hold 10
+  loiterpath check --plan tour.json --track flight.tlog --plot tour.png   (a tour: every loiter in order)
 
 track formats (by suffix): .tlog (MAVLink telemetry, GLOBAL_POSITION_INT), .bin (ArduPilot DataFlash,
 POS or GPS), .csv (header t_s,lat,lon,alt_m[,heading_deg,groundspeed_ms,alt_amsl_m]; alt above home).
@@ -43,7 +44,8 @@ def register(subparsers) -> None:
                     "(transit cross-track error, loiter capture time, direction, radius, turns, altitude,\n"
                     "data gaps), print a summary and judge each criterion.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--plan", required=True, metavar="PLAN.json", help="the plan (from loiterpath plan)")
+    p.add_argument("--plan", required=True, metavar="PLAN.json",
+                   help="the plan (from loiterpath plan), or a tour's .json (from loiterpath tour)")
     p.add_argument("--track", required=True, metavar="FILE", help="flight.tlog, flight.bin or track.csv")
     p.add_argument("-o", "--output", metavar="REPORT.json", help="write the report as JSON")
     p.add_argument("--plot", metavar="REPORT.png", help="draw the plan and the flown track (needs matplotlib)")
@@ -70,10 +72,44 @@ def thresholds_from_args(args):
                          if getattr(args, f"th_{dest}", None) is not None})
 
 
+def _run_tour(args) -> int:
+    """A tour plan (loiterpath tour ... -o tour.json): each loiter in order, its direction and turns,
+    the cross-track of every leg (the single-sensor thresholds do not apply)."""
+    from ..check.tour import check_tour, plot_tour, write_tour_report
+    from ..check.track import read_track
+    from ..tour.export import read_tour
+
+    given = [opt for opt, dest, _, _ in THRESHOLD_OPTIONS if getattr(args, f"th_{dest}", None) is not None]
+    if given:
+        raise InputError(f"{', '.join(given)}: single-sensor thresholds; a tour is checked against its own")
+    tour = read_tour(args.plan)
+    if args.plot:
+        from ..check.plot import require_matplotlib
+        require_matplotlib()
+    track = read_track(args.track)
+    report = check_tour(tour, track, start_time_s=args.start_time)
+    if args.output:
+        write_tour_report(report, args.output)
+    if args.plot:
+        plot_tour(tour, track, report, args.plot)
+    if args.quiet:
+        print(f"check {'PASSED' if report.passed else 'FAILED'}")
+    else:
+        print(report.summary_text())
+        for what, path in (("report", args.output), ("plot", args.plot)):
+            if path:
+                print(f"  {what} written to {path}")
+    sys.stdout.flush()
+    return 0 if report.passed else 1
+
+
 def run(args) -> int:
     from ..check.report import check_track
     from ..check.track import read_track
+    from ..tour.export import is_tour_file
 
+    if is_tour_file(args.plan):
+        return _run_tour(args)
     plan = load_plan(args.plan)
     thresholds = thresholds_from_args(args)
     if args.plot:
