@@ -92,15 +92,19 @@ def _run_tour(args) -> int:
         write_tour_report(report, args.output)
     if args.plot:
         plot_tour(tour, track, report, args.plot)
+    return _print_result(args, report.passed, report.summary_text(), ())
+
+
+def _print_result(args, passed: bool, summary: str, failed) -> int:
     if args.quiet:
-        print(f"check {'PASSED' if report.passed else 'FAILED'}")
+        print(f"check {'PASSED' if passed else 'FAILED'}" + ("" if passed or not failed else f": {', '.join(failed)}"))
     else:
-        print(report.summary_text())
+        print(summary)
         for what, path in (("report", args.output), ("plot", args.plot)):
             if path:
                 print(f"  {what} written to {path}")
     sys.stdout.flush()
-    return 0 if report.passed else 1
+    return 0 if passed else 1
 
 
 def run(args) -> int:
@@ -126,13 +130,4 @@ def run(args) -> int:
         from ..check.plot import plot_report
 
         plot_report(plan, track, report, args.plot)
-    if args.quiet:
-        print(f"check {'PASSED' if report.passed else 'FAILED'}"
-              + ("" if report.passed else f": {', '.join(report.failed)}"))
-    else:
-        print(report.summary_text())
-        for what, path in (("report", args.output), ("plot", args.plot)):
-            if path:
-                print(f"  {what} written to {path}")
-    sys.stdout.flush()
-    return 0 if report.passed else 1
+    return _print_result(args, report.passed, report.summary_text(), report.failed)
