@@ -68,7 +68,20 @@ def _params(items: list[str]) -> dict[str, float]:
             sep = ""
         if not sep or not name.strip():
             raise InputError(f"--param must look like NAME=VALUE, got {it!r}")
+        if not math.isfinite(out[name.strip()]):
+            raise InputError(f"--param {name.strip()}: the value must be a finite number, got {val!r}")
     return out
+
+
+def _check_numbers(args: argparse.Namespace) -> None:
+    """One line naming the option for a number the simulator cannot take (exit 2)."""
+    for opt, value in (("--gust", args.gust), ("--gps-noise", args.gps_noise), ("--wind-speed", args.wind_speed)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{opt} must be a finite number >= 0, got {value}")
+    if not math.isfinite(args.wind_from):
+        raise InputError(f"--wind-from must be a finite direction in degrees, got {args.wind_from}")
+    if not 0 <= args.seed < 2**63:
+        raise InputError(f"--seed must be an integer 0 or more, got {args.seed}")
 
 
 def _status(handle, stream: TextIO) -> None:
@@ -90,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     airborne = finite_floats(args.airborne, 4, "--airborne") if args.airborne else None
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         raise InputError(f"--speedup must be a positive number, got {args.speedup}")
+    _check_numbers(args)
     from ..sim import parse_out
 
     for spec in args.out:

@@ -42,7 +42,10 @@ def test_wind_and_key_conversions():
 
 @pytest.mark.parametrize("argv", [["sim", "--home", "1,2"], ["sim", "--airborne", "1,2,3"],
                                   ["sim", "--listen", "udpin:10.0.0.1:14550"], ["sim", "--speedup", "0"],
-                                  ["sim", "--param", "NOEQUALS"]])
+                                  ["sim", "--param", "NOEQUALS"], ["sim", "--param", "X=nan"],
+                                  ["sim", "--gust", "nan"], ["sim", "--gust", "-1"], ["sim", "--gps-noise", "-1"],
+                                  ["sim", "--gps-noise", "inf"], ["sim", "--seed", "-1"],
+                                  ["sim", "--wind-speed", "-2"], ["sim", "--wind-from", "inf"]])
 def test_bad_input_exits_2(argv, capsys):
     assert main(argv) == 2
     assert "error" in capsys.readouterr().err
