@@ -11,6 +11,7 @@ import re
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -173,20 +174,14 @@ def wait_home_set(connection: str, timeout_s: float) -> None:
 
 
 # ----------------------------------------------------------------------------- mavsdk_server
-try:  # looked up here: a preexec_fn must not import (another thread may hold the import lock)
-    import ctypes
-
-    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
-except (OSError, AttributeError):
-    _PRCTL = None
-PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:
-    """In the child: SIGKILL it if the test process dies first, so that even a killed test run
-    leaves no mavsdk_server behind (Linux)."""
-    if _PRCTL is not None:
-        _PRCTL(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+#: Run as ``python -c PDEATHSIG_EXEC binary args...``: asks Linux to SIGKILL this process when its
+#: parent (the test process) dies, then becomes ``binary``; so even a killed test run leaves no
+#: mavsdk_server behind. Not a preexec_fn: forking a process that runs gRPC's threads into Python
+#: code (rather than straight into exec, as subprocess does without one) can abort the child.
+PDEATHSIG_EXEC = ("import ctypes, os, signal, sys\n"
+                  "try:\n    ctypes.CDLL(None).prctl(1, int(signal.SIGKILL), 0, 0, 0)\n"
+                  "except (OSError, AttributeError):\n    pass\n"
+                  "os.execv(sys.argv[1], sys.argv[1:])\n")
 
 
 def mavsdk_server_binary() -> Path:
@@ -209,10 +204,10 @@ class MavsdkServer:
         self.proc: Optional[subprocess.Popen] = None
 
     def start(self, timeout_s: float = 30.0) -> "MavsdkServer":
-        cmd = [str(mavsdk_server_binary()), "-p", "0"] + ([self.url] if self.url else [])
+        cmd = [sys.executable, "-c", PDEATHSIG_EXEC, str(mavsdk_server_binary()), "-p", "0"]
+        cmd += [self.url] if self.url else []
         self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, errors="replace",
-                                     preexec_fn=_die_with_parent)
+                                     stderr=subprocess.STDOUT, text=True, errors="replace")
         threading.Thread(target=self._read, daemon=True).start()
         if not self._found.wait(timeout_s):
             self.stop()
@@ -243,24 +238,11 @@ class MavsdkServer:
 
 # ----------------------------------------------------------------------------- MAVProxy
 def kill_group(pid: int) -> None:
-    """SIGKILL a process group (a pexpect child leads its own session)."""
+    """SIGKILL a process group (a child started with ``start_new_session`` leads its own)."""
     try:
         os.killpg(pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
-
-
-def process_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # a zombie left for its parent to reap is gone for our purposes
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().split(")")[-1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 # ----------------------------------------------------------------------------- our files

@@ -8,16 +8,21 @@ fails with the end of MAVProxy's output.
 
 from __future__ import annotations
 
+import fcntl
 import io
 import os
 import re
+import struct
+import subprocess
 import sys
+import termios
 import time
 
 import pytest
-from _interop_support import HOME, kill_group, plane_parm_value, process_alive, read_waypoints, same_stored_item
+from _interop_support import HOME, kill_group, plane_parm_value, read_waypoints, same_stored_item
 
 pexpect = pytest.importorskip("pexpect", reason="pexpect is a test dependency (pip install -e '.[test]')")
+from pexpect import fdpexpect  # noqa: E402
 pytest.importorskip("MAVProxy", reason="MAVProxy is a test dependency (pip install -e '.[test]')")
 
 #: One line of ``wp list``: command frame lat lon alt p1..p4 cur auto.
@@ -26,15 +31,37 @@ WP_LINE = re.compile(r"(\d+) (\d+) (-?\d+\.\d+) (-?\d+\.\d+) (-?\d+\.\d+) p1=(\S
 NUMBER = r"(-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)"
 
 
+def open_pty(rows: int = 200, cols: int = 400) -> tuple[int, int]:
+    """(master, slave) of a new pseudo-terminal, without echo (commands typed are not printed back)."""
+    master, slave = os.openpty()
+    attrs = termios.tcgetattr(slave)
+    attrs[3] &= ~termios.ECHO
+    termios.tcsetattr(slave, termios.TCSANOW, attrs)
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))
+    return master, slave
+
+
 class MavProxy:
-    """One MAVProxy process on a pty. ``connect_text``: what it printed until it had the parameters."""
+    """One MAVProxy process on a pty, read and typed into with pexpect. ``connect_text``: what it
+    printed until it had the parameters.
+
+    Started by subprocess (exec straight after fork), not pexpect.spawn: pexpect's Python-level
+    fork in a test process that runs gRPC's threads (MAVSDK's tests) can abort the child."""
 
     def __init__(self, master: str, workdir):
         env = dict(os.environ, HOME=str(workdir), TERM="dumb")  # HOME: no user's ~/.mavinit.scr
+        fd, slave = open_pty()
+        try:
+            self.proc = subprocess.Popen([sys.executable, "-m", "MAVProxy.mavproxy", f"--master={master}", "--no-state"],
+                                         stdin=slave, stdout=slave, stderr=slave, cwd=str(workdir), env=env,
+                                         start_new_session=True)
+        except BaseException:
+            os.close(fd)
+            raise
+        finally:
+            os.close(slave)
         self.log = io.StringIO()
-        self.child = pexpect.spawn(sys.executable, ["-m", "MAVProxy.mavproxy", f"--master={master}", "--no-state"],
-                                   cwd=str(workdir), env=env, encoding="utf-8", codec_errors="replace",
-                                   dimensions=(200, 400), echo=False, timeout=30)
+        self.child = fdpexpect.fdspawn(fd, encoding="utf-8", codec_errors="replace", timeout=30)
         self.child.logfile_read = self.log
         try:
             self.expect(r"Detected vehicle", 30.0)
@@ -59,8 +86,9 @@ class MavProxy:
         return self.log.getvalue()[-chars:]
 
     def close(self) -> None:
-        kill_group(self.child.pid)   # MAVProxy leads its own session on the pty
-        self.child.close(force=True)
+        kill_group(self.proc.pid)   # MAVProxy leads its own session
+        self.proc.wait(timeout=10)
+        self.child.close()
 
 
 @pytest.fixture(scope="module")
@@ -69,9 +97,8 @@ def mavproxy(target, tmp_path_factory):
     try:
         yield proxy
     finally:
-        pid = proxy.child.pid
         proxy.close()
-        assert not process_alive(pid), "MAVProxy still running after teardown"
+        assert proxy.proc.poll() is not None, "MAVProxy still running after teardown"
 
 
 def load_mission(proxy: MavProxy, path) -> int:
