@@ -10,12 +10,18 @@ Every process a fixture starts (ArduPlane, mavsdk_server, MAVProxy) is killed in
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
 from typing import Iterator
 
 import pytest
+
+# Before MAVSDK imports gRPC: with gRPC's fork handlers on, a process forked while its threads run
+# (multiprocessing "fork" in other tests on the same xdist worker, pexpect) fails about 1 time in 10
+# (measured: 4 of 40 multiprocessing forks, 12 of 40 pexpect spawns; 0 of 40 each with this off).
+os.environ.setdefault("GRPC_ENABLE_FORK_SUPPORT", "false")
 from _interop_support import PLAN_ARGS, Target, free_port, start_arduplane, start_sim
 
 TARGETS = ["sim", pytest.param("arduplane", marks=pytest.mark.sitl)]
