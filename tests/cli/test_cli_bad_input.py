@@ -234,12 +234,12 @@ ROWS = [
     ("sim --listen other host", ["sim", "--listen", "udpin:192.0.2.1:14550"], "loopback"),
     ("sim --speedup 0", ["sim", "--speedup", "0"], "--speedup"),
     ("sim --param", ["sim", "--param", "NOEQUALS"], "--param must look like NAME=VALUE"),
-    # known gaps, left to cli/sim.py's owner (the simulator engineer): accepted or a traceback today
-    *[pytest.param(f"sim {' '.join(a)}", ["sim", *a], want,
-                   marks=pytest.mark.xfail(reason="cli/sim.py does not check it yet (reported in issue 15)"))
-      for a, want in ((("--gust", "nan"), "--gust"), (("--gust", "-1"), "--gust"),
-                      (("--gps-noise", "-1"), "--gps-noise"), (("--gps-noise", "inf"), "--gps-noise"),
-                      (("--seed", "-1"), "--seed"), (("--param", "X=nan"), "--param"))],
+    ("sim --gust nan", ["sim", "--gust", "nan"], "--gust"),
+    ("sim --gust -1", ["sim", "--gust", "-1"], "--gust"),
+    ("sim --gps-noise -1", ["sim", "--gps-noise", "-1"], "--gps-noise"),
+    ("sim --gps-noise inf", ["sim", "--gps-noise", "inf"], "--gps-noise"),
+    ("sim --seed -1", ["sim", "--seed", "-1"], "--seed"),
+    ("sim --param X=nan", ["sim", "--param", "X=nan"], "--param"),
     # check
     ("check --plan missing", ["check", "--plan", "{d}/nope.json", "--track", "{d}/t.tlog"], "nope.json"),
     ("check --plan .waypoints", ["check", "--plan", "{wpl}", "--track", "{d}/t.tlog"], "read from its .json file"),
