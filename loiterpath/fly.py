@@ -42,7 +42,7 @@ from .flow.follow import (CAPTURE_HEADING_DEG, CAPTURE_HOLD_S, CAPTURE_RADIUS_FR
                           CAPTURE_RADIUS_MIN_M, LOITER_COMMANDS, SWEEP_MARGIN_DEG, follow,
                           hold_follows, loiter_item_index, loiter_lap_time_s, on_circle)
 from .flow.handover import (StartError, Switch, activation_from_telemetry, keep_running_hold, send_time,
-                            start_error, switch_now, wait_until)
+                            start_error, switch_now, wait_for_moment)
 from .flow.linkmodel import LatencyEstimate, LinkModel, estimate_latency, measure_link, mission_round_trip
 from .flow.moment import HandoverMoment, PredictedPose, choose_moment, fit_hold, predict_pose
 from .flow.observe import (AircraftState, Observer, check_fresh, drain, fit_clock, measure_state,
@@ -318,7 +318,9 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
             notes.append(f"upload + verify took {time.monotonic() - t_up:.2f} s and missed the moment by "
                          f"{late:.2f} s: planned again for a later one")
         report_progress(3, 5, "waiting for the hand-over moment")
-        waited = wait_until(link, t_send)
+        t_wait = time.monotonic()
+        t_send, clock = wait_for_moment(link, observer, moment.vehicle_s, clock, model.uplink_s)
+        waited = time.monotonic() - t_wait
         observer.reached.clear()  # from here on, items of the new mission
         switch = dataclasses.replace(switch_now(link, in_auto=in_auto, first_seq=handed.first_seq, clock=clock),
                                      waited_s=waited, planned_send_s=t_send, moment_vehicle_s=moment.vehicle_s)

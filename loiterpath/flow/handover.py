@@ -78,19 +78,35 @@ def send_time(moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> 
     return clock.wall_at(moment_vehicle_s) - uplink_s
 
 
-def wait_until(link, wall_s: float) -> float:
-    """Keep reading the link (so telemetry and the recorder go on) until ``wall_s``; returns the wait.
-    The last few milliseconds are slept, not polled, for a sharper send time."""
-    t0 = time.monotonic()
+#: the window (wall s) of recent telemetry the send time is re-aimed from while waiting
+REAIM_WINDOW_S = 1.0
+
+
+def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> tuple[float, VehicleClock]:
+    """Read the link until it is time to send the switch for ``moment_vehicle_s``; returns the wall
+    time it was meant to leave and the clock last used. The send time is re-aimed from the newest
+    telemetry on every pass: a vehicle clock whose rate drifts (a busy machine, a simulator falling
+    behind) then costs only its drift over the time still to wait, not over the whole wait."""
+    from .observe import fit_clock
+
+    target = send_time(moment_vehicle_s, clock, uplink_s)
     while True:
-        left = wall_s - time.monotonic()
+        recent = observer.window(REAIM_WINDOW_S)
+        try:
+            fresh = fit_clock(recent).with_downlink(clock.downlink_s)
+        except Exception:  # noqa: BLE001  (too few or bursty samples: keep the last good clock)
+            fresh = None
+        if fresh is not None:
+            clock = fresh
+            target = send_time(moment_vehicle_s, clock, uplink_s)
+        left = target - time.monotonic()
         if left <= 0:
-            break
+            return target, clock
         if left > 0.02:
-            link.recv(min(left - 0.01, 0.05))
+            link.recv(min(left - 0.01, 0.02))
         else:
             time.sleep(left)
-    return time.monotonic() - t0
+            return target, clock
 
 
 #: copies of the switch command sent back to back: a lost one would wait a whole retry timeout,
