@@ -82,11 +82,18 @@ def send_time(moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> 
 REAIM_WINDOW_S = 1.0
 
 
-def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock, uplink_s: float) -> tuple[float, VehicleClock]:
+#: a re-aimed send time this far in the past (vehicle s) means the moment is missed: plan again
+LATE_VEHICLE_S = 0.1
+
+
+def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock,
+                    uplink_s: float) -> tuple[float, VehicleClock, bool]:
     """Read the link until it is time to send the switch for ``moment_vehicle_s``; returns the wall
-    time it was meant to leave and the clock last used. The send time is re-aimed from the newest
-    telemetry on every pass: a vehicle clock whose rate drifts (a busy machine, a simulator falling
-    behind) then costs only its drift over the time still to wait, not over the whole wait."""
+    time it was meant to leave, the clock last used, and whether the moment was missed (the vehicle
+    clock ran ahead of the wait by more than :data:`LATE_VEHICLE_S`: send nothing, plan again). The
+    send time is re-aimed from the newest telemetry on every pass: a vehicle clock whose rate drifts
+    (a busy machine, a simulator falling behind and catching up) then costs only its drift over the
+    time still to wait, not over the whole wait."""
     from .observe import fit_clock
 
     target = send_time(moment_vehicle_s, clock, uplink_s)
@@ -101,12 +108,12 @@ def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock
             target = send_time(moment_vehicle_s, clock, uplink_s)
         left = target - time.monotonic()
         if left <= 0:
-            return target, clock
+            return target, clock, -left * clock.rate > LATE_VEHICLE_S
         if left > 0.02:
             link.recv(min(left - 0.01, 0.02))
         else:
             time.sleep(left)
-            return target, clock
+            return target, clock, False
 
 
 #: copies of the switch command sent back to back: a lost one would wait a whole retry timeout,
@@ -201,3 +208,8 @@ def start_error(samples: Sequence[Any], active_vehicle_s: float, start_lat: floa
     az, _, d = WGS84.inv(start_lon, start_lat, pos[1], pos[0])
     rel = math.radians(az - start_heading_deg)
     return StartError(distance_m=float(d), along_m=float(d * math.cos(rel)), cross_m=float(d * math.sin(rel)))
+
+
+def describe_start_error(err: StartError) -> str:
+    return (f"hand-over: the aircraft was {err.distance_m:.1f} m from the plan's start when the mission became "
+            f"active ({err.along_m:+.1f} m along, {err.cross_m:+.1f} m across)")
