@@ -269,7 +269,13 @@ def side_by_side(rows_path):
         sim = diff = None
         if f.is_file():
             b = pickle.load(open(f, "rb"))
-            sim, ser = ms.fly_sim(byname[r.name], b["plan"], b["wind"],
+            restarts = ()
+            tlog = f.with_suffix(".tlog")
+            if tlog.is_file():  # ArduPlane restarted the first item when the switch came twice
+                starts = ms.item_starts_from_tlog(tlog, ms.first_plan_seq(b["plan"]), b["start_vehicle_s"])
+                # (ArduPlane navigates at 10 Hz: a restart takes effect a cycle later at the earliest)
+                restarts = tuple(max(0.1, s - starts[0]) for s in starts[1:])
+            sim, ser = ms.fly_sim(byname[r.name], b["plan"], b["wind"], restarts_s=restarts,
                                   at=ms.switch_pose(b["series"], b["start_vehicle_s"]))
             diff = ms.xtrack_difference_m(b["series"], b["start_vehicle_s"], ser, r.ideal_s)
         out.append((r, sim, diff))

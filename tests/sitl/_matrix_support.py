@@ -183,7 +183,8 @@ def naive_ideal_s(start, sensor, alt_m, radius_m, direction, wind, tas, home) ->
 class ArduPlaneMatrix:
     """One ArduPlane SITL process, airborne, flying scenarios one after another."""
 
-    def __init__(self, binary, instance: int, speedup: float = 4.0, wind=(0.0, 0.0), log=print):
+    def __init__(self, binary, instance: int, speedup: float = 4.0, wind=(0.0, 0.0), log=print,
+                 fly_options: Optional[dict] = None):
         sys_path = str(E2E)
         import sys
         if sys_path not in sys.path:
@@ -195,6 +196,7 @@ class ArduPlaneMatrix:
         self.speedup = float(speedup)
         self.log = log
         self.wind_spd, self.wind_from = float(wind[0]), float(wind[1])
+        self.fly_options = dict(fly_options or {})  # extra fly_to_sensor arguments (e.g. lead_m)
         self.sitl = ArduPlaneSITL(binary=binary, home=(*e2e.HOME, 353.0), speedup=speedup, instance=instance)
         self.link = None
 
@@ -388,6 +390,7 @@ class ArduPlaneMatrix:
         e = self.e2e
         self.stage(sc, depart_lead_s=state_window_s)
         kw = dict(state_window_s=state_window_s)
+        kw.update(self.fly_options)
         if sc.turn_radius_m is not None:
             kw["turn_radius_m"] = sc.turn_radius_m
         return fly_to_sensor(self.link, sensor_lat=e.SENSOR[0], sensor_lon=e.SENSOR[1], radius_m=sc.radius_m,
@@ -544,10 +547,11 @@ def first_plan_seq(plan) -> int:
 
 
 def fly_sim(sc, plan, wind, *, model=None, params=None, naive: bool = True, secs: Optional[float] = None,
-            at=None):
+            at=None, restarts_s=()):
     """Fly ``plan``'s mission on the embedded simulator from its start pose (or ``at``, see
     :func:`sim_at_plan_start`), and the naive mission from the same pose; a FlightRow with
-    sim="embedded" and the checked track series."""
+    sim="embedded" and the checked track series. ``restarts_s``: seconds after the switch at which
+    the first item is made current again, as ArduPlane saw it (:func:`item_starts_from_tlog`)."""
     import sys
     if str(E2E) not in sys.path:
         sys.path.insert(0, str(E2E))
@@ -562,7 +566,12 @@ def fly_sim(sc, plan, wind, *, model=None, params=None, naive: bool = True, secs
     v.load_mission(list(plan.mission.items))
     v.set_current(first_plan_seq(plan))
     v.set_mode(AUTO)
-    track = Track.from_states(v.run(t0 + secs, 0.1), source="sim")
+    states = []
+    for r in sorted(restarts_s):
+        states += v.run(t0 + r, 0.02)
+        v.set_current(first_plan_seq(plan))
+    states += v.run(t0 + secs, 0.1)
+    track = Track.from_states(states, source="sim")
     rep = check_track(plan, track, start_time_s=t0)
     lo, tr = rep.metrics.loiter, rep.metrics.transit
     ncap = nR = nideal = None
@@ -653,3 +662,27 @@ def switch_time_from_tlog(tlog, first_seq: int, estimate_s: float, window_s: flo
         return None
     before = [j for j in jumps if j <= cur_t + 0.05]
     return before[-1] if before else cur_t
+
+
+def item_starts_from_tlog(tlog, seq: int, switch_s: float, window_s: float = 2.0) -> list:
+    """Vehicle times (s, from ``switch_s``) at which ArduPlane announced starting item ``seq``
+    ("Mission: <seq> ..." STATUSTEXT) within ``window_s`` of the switch: more than one when the
+    switch command was acted on twice (each start restarts the item)."""
+    from pymavlink import mavutil
+
+    m = mavutil.mavlink_connection(str(tlog))
+    t = None
+    out = []
+    try:
+        while True:
+            msg = m.recv_match(type=["GLOBAL_POSITION_INT", "ATTITUDE", "STATUSTEXT"])
+            if msg is None:
+                break
+            if msg.get_type() != "STATUSTEXT":
+                t = msg.time_boot_ms / 1000.0
+                continue
+            if t is not None and abs(t - switch_s) <= window_s and msg.text.startswith(f"Mission: {seq} "):
+                out.append(t - switch_s)
+    finally:
+        m.close()
+    return out
