@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 from pathlib import Path
@@ -20,13 +21,24 @@ def register(subparsers) -> None:
                     "path from the pose the aircraft will have then, upload and verify it while the aircraft "
                     "flies on undisturbed, switch at that moment, follow until the loiter is captured, "
                     "record the track and check it.",
-        epilog="example: loiterpath fly --connect udpin:127.0.0.1:14550 --sensor -35.35,149.17 "
-               "--radius 120 --alt 100 --direction cw --turns 2 --out flight1")
+        epilog="examples:\n  loiterpath fly --connect udpin:127.0.0.1:14550 --sensor -35.35,149.17 "
+               "--radius 120 --alt 100 --direction cw --turns 2 --out flight1\n"
+               "  loiterpath fly --connect udpin:127.0.0.1:14550 --sensors sensors.csv --out tour1   (a tour)",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     add_link_arguments(p)
-    p.add_argument("--sensor", required=True, metavar="LAT,LON",
+    p.add_argument("--sensor", metavar="LAT,LON",
                    help="sensor position (degrees; negative values are fine)")
-    p.add_argument("--radius", required=True, type=float, metavar="M", help="loiter circle radius to fly (m)")
-    p.add_argument("--alt", required=True, type=float, metavar="M", help="loiter altitude above home (m)")
+    p.add_argument("--radius", type=float, metavar="M", help="loiter circle radius to fly (m)")
+    p.add_argument("--alt", type=float, metavar="M",
+                   help="loiter altitude above home (m); with --sensors, for the rows that have no alt_m")
+    p.add_argument("--sensors", metavar="CSV",
+                   help="fly a tour over these sensors instead (the CSV of loiterpath tour: lat,lon,radius_m"
+                        "[,turns,direction,alt_m])")
+    p.add_argument("--end", choices=("hold", "return"), default="hold",
+                   help="with --sensors: after the last sensor, hold there or return (default hold)")
+    p.add_argument("--return-to", metavar="LAT,LON", help="with --end return: where to (default: the start)")
+    p.add_argument("--return-radius", type=float, default=150.0, metavar="M",
+                   help="with --end return: the circle flown there (m, default 150)")
     p.add_argument("--direction", choices=("cw", "ccw", "either"), default="either",
                    help="loiter direction (default: the shorter path)")
     p.add_argument("--turns", type=float, default=1.0, metavar="N", help="turns of the loiter (default 1)")
@@ -50,19 +62,8 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from .. import files
-    from ..fly import fly_to_sensor
-
-    lat, lon = lat_lon(args.sensor, "--sensor")
-    for name in ("radius", "alt", "turns"):
-        v = getattr(args, name)
-        if not math.isfinite(v):
-            raise InputError(f"--{name} must be a finite number")
-    if args.radius <= 0:
-        raise InputError(f"--radius must be > 0 m, got {args.radius:g}")
-    if args.turns < 0:
-        raise InputError(f"--turns must be >= 0, got {args.turns:g}")
+def _common(args):
+    """The wind, and the options every flight shares, checked before connecting; the --out folder."""
     wind = None
     if args.wind is not None:
         try:
@@ -82,6 +83,78 @@ def run(args) -> int:
         base = next(p for p in (out, *out.parents) if p.exists())
         if not os.access(base, os.W_OK | os.X_OK):
             raise InputError(f"--out {out}: {base} is not writable")
+    return wind, out
+
+
+def _run_tour(args) -> int:
+    from ..fly_tour import fly_tour
+    from ..geo import check_lat_lon
+    from ..tour.export import write_tour
+    from ..tour.sensors_csv import read_sensors
+
+    if args.alt is not None and not math.isfinite(args.alt):
+        raise InputError("--alt must be a finite number")
+    sensors = read_sensors(args.sensors, default_alt_m=args.alt if args.alt is not None else 100.0)
+    ret = None
+    if args.end == "return":
+        if not (math.isfinite(args.return_radius) and args.return_radius > 0):
+            raise InputError(f"--return-radius must be > 0 m, got {args.return_radius}")
+        if args.return_to is not None:
+            rlat, rlon = lat_lon(args.return_to, "--return-to")
+            check_lat_lon(rlat, rlon, "--return-to")
+            ret = (rlat, rlon, args.return_radius)
+    wind, out = _common(args)
+    bar = TerminalProgress(quiet=args.quiet)
+    with vehicle_session(args, bar, mission_touched=True) as link:
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        res = fly_tour(link, sensors=sensors, end=args.end, return_to=ret, turn_radius_m=args.turn_radius,
+                       wind_ms=wind, progress=bar, record_tlog=(out / "track.tlog") if out else None,
+                       check=not args.no_check, latency_s=args.latency, calibration=args.calibration)
+    written = []
+    if out is not None:
+        written += write_tour(res.tour, [out / "tour.json", out / "mission.waypoints", out / "mission.plan"])
+        if res.report is not None:
+            from ..check.tour import write_tour_report
+            written.append(write_tour_report(res.report, out / "report.json"))
+    tour = res.tour
+    print(f"tour: {len(tour.order)} sensors, {tour.length_m:.0f} m, {len(tour.mission.items)} items, "
+          f"{'proven optimal' if tour.proven else tour.method}; upload verified, {res.replans} re-plan(s)")
+    if res.start_error is not None:
+        e = res.start_error
+        print(f"start: {e.distance_m:.1f} m from the plan's start when the mission became active")
+    print("tour completed" if res.completed else "tour NOT completed before the follow's time limit")
+    for note in res.notes:
+        print(f"note: {note}")
+    if res.report is not None:
+        print(res.report.summary_text())
+    for p in written + ([res.track_path] if res.track_path else []):
+        print(f"wrote {p}")
+    return 0 if res.completed and (res.report is None or res.report.passed) else 1
+
+
+def run(args) -> int:
+    from .. import files
+    from ..fly import fly_to_sensor
+
+    if args.sensors is not None:
+        if args.sensor is not None or args.radius is not None:
+            raise InputError("give --sensors CSV (a tour) or --sensor LAT,LON with --radius, not both")
+        return _run_tour(args)
+    missing = [o for o, v in (("--sensor", args.sensor), ("--radius", args.radius), ("--alt", args.alt)) if v is None]
+    if missing:
+        raise InputError(f"missing {', '.join(missing)}: give --sensor LAT,LON with --radius and --alt "
+                         "(or --sensors CSV for a tour)")
+    lat, lon = lat_lon(args.sensor, "--sensor")
+    for name in ("radius", "alt", "turns"):
+        v = getattr(args, name)
+        if not math.isfinite(v):
+            raise InputError(f"--{name} must be a finite number")
+    if args.radius <= 0:
+        raise InputError(f"--radius must be > 0 m, got {args.radius:g}")
+    if args.turns < 0:
+        raise InputError(f"--turns must be >= 0, got {args.turns:g}")
+    wind, out = _common(args)
     bar = TerminalProgress(quiet=args.quiet)
     with vehicle_session(args, bar, mission_touched=True) as link:
         if out is not None:  # created once connected: a failed connection leaves nothing behind

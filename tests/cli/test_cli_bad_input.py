@@ -225,6 +225,12 @@ ROWS = [
     ("fly --latency -1", FLY + ["--latency", "-1"] + LINK_OK[:2], "--latency must be >= 0 s"),
     ("fly --latency nan", FLY + ["--latency", "nan"] + LINK_OK[:2], "--latency"),
     ("fly bad --connect, --out", FLY + ["--out", "{d}/flight", "--connect", "bogus:foo"], "bogus:foo"),
+    ("fly neither --sensor nor --sensors", ["fly", "--alt", "100"] + LINK_OK, "missing --sensor, --radius"),
+    ("fly --sensor without --radius", ["fly", "--sensor", "-35.35,149.18", "--alt", "100"] + LINK_OK, "--radius"),
+    ("fly --sensors and --sensor", ["fly", "--sensors", "{d}/s.csv"] + FLY[1:5] + LINK_OK, "not both"),
+    ("fly --sensors missing file", ["fly", "--sensors", "{d}/nope.csv"] + LINK_OK, "nope.csv"),
+    ("fly --sensors --return-radius 0", ["fly", "--sensors", "{d}/nope.csv", "--end", "return",
+                                         "--return-radius", "0"] + LINK_OK, "nope.csv"),
     # sim (never reaches serving: time.sleep raises in the test)
     ("sim --home 2 values", ["sim", "--home", "-35.36,149.16"], "--home"),
     ("sim --home lat -95", ["sim", "--home", "-95,149.16,584"], "latitude -90..90"),
