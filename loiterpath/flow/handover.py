@@ -8,7 +8,8 @@
   other mode (PX4: HOLD) is not flying the mission: the upload changes nothing, the current item
   is set beforehand and the switch is the mode change to AUTO (PX4: MISSION).
 - **Switch at the moment.** The command leaves ``uplink_s`` (half the command round trip) before
-  the moment, by the vehicle clock (two copies: a lost one would cost a whole retry timeout).
+  the moment, by the vehicle clock; it is re-sent after a few round trips without an ACK (never
+  two at once: a second set-current restarts the first item on ArduPlane).
 - **When it really switched.** ArduPilot's MISSION_CURRENT (asked for at the telemetry rate) says
   it: ``seq`` moves to the new item, and ``mission_mode`` becomes 1 (``mission_state`` 3, active)
   when AUTO starts the mission. The activation lies between the last message still showing the old
@@ -116,31 +117,50 @@ def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock
             return target, clock, False
 
 
-#: copies of the switch command sent back to back: a lost one would wait a whole retry timeout,
-#: and both commands are idempotent (ArduPlane ignores a change to the mode it is in)
-SWITCH_COPIES = 2
+#: the switch is re-sent when no COMMAND_ACK came within this many round trips (at least
+#: QUICK_RESEND_MIN_S): a copy goes out only when the first was most likely lost. Never two at once:
+#: a second DO_SET_MISSION_CURRENT restarts the first item on ArduPlane (its arc is then flown again)
+QUICK_RESEND_RTTS = 3.0
+QUICK_RESEND_MIN_S = 0.05
+QUICK_TRIES = 3
 
 
-def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, retries: int = 3) -> Switch:
-    """Send the switch (set current in AUTO, else the mode change to AUTO) and time it."""
-    from ..link import mission as lmission
-    from ..link.command import send_command
-    from ..link.vehicle import MAV_CMD_DO_SET_MODE, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode_number, set_mode
+def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str) -> tuple[float, float]:
+    """Send ``command``; re-send quickly (see above) while no ACK comes, then fall back to the usual
+    retries. Returns (sent, acked) wall times of the attempt that was answered."""
+    from ..link.command import MAV_RESULT_ACCEPTED, command_long, result_name, send_command
+    from ..link.errors import CommandRejected
+
+    wait = max(QUICK_RESEND_RTTS * rtt_s, QUICK_RESEND_MIN_S)
+    for attempt in range(QUICK_TRIES):
+        t_sent = time.monotonic()
+        send_command(link, command, params, confirmation=attempt)
+        ack = link.recv_match("COMMAND_ACK", wait,
+                              condition=lambda m: m.command == command and link.addressed_to_me(m))
+        if ack is not None:
+            if ack.result != MAV_RESULT_ACCEPTED:
+                raise CommandRejected(f"{what} refused by the vehicle: {result_name(ack.result)}", command=command,
+                                      command_name=what, code=int(ack.result), code_name=result_name(ack.result))
+            return t_sent, time.monotonic()
+    t_sent = time.monotonic()
+    command_long(link, command, params, what=what)
+    return t_sent, time.monotonic()
+
+
+def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, rtt_s: float = 0.05) -> Switch:
+    """Send the switch (set current in AUTO, else the mode change to AUTO) and time it; ``rtt_s``:
+    the command round trip (wall s) that paces a re-send."""
+    from ..link.vehicle import MAV_CMD_DO_SET_MODE, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode_number
     from ..mission.items import MAV_CMD_DO_SET_MISSION_CURRENT
 
-    t_sent = time.monotonic()
     if in_auto:
-        for _ in range(SWITCH_COPIES - 1):
-            send_command(link, MAV_CMD_DO_SET_MISSION_CURRENT, (first_seq,))
-        lmission.set_current(link, first_seq, retries=retries)
-        t_ack = time.monotonic()
+        t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MISSION_CURRENT, (first_seq,), rtt_s,
+                                        f"set current mission item {first_seq}")
         via = "set current"
     else:
         _, (p2, p3) = mode_number(link, "AUTO")
-        for _ in range(SWITCH_COPIES - 1):
-            send_command(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3))
-        change = set_mode(link, "AUTO")
-        t_ack = change.acked_s
+        t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3),
+                                        rtt_s, "set mode AUTO")
         via = "mode"
     active = 0.5 * (t_sent + t_ack)
     return Switch(sent_s=t_sent, acked_s=t_ack, active_wall_s=active, active_vehicle_s=clock.vehicle_at(active),
