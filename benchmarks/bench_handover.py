@@ -369,9 +369,13 @@ def main(argv=None) -> int:
                                          n(6 if naive else 5), winds, naive)
             for f in flights:
                 results.setdefault(f.cell, []).append(f)
+            continue
         else:
             print(f"unknown cell {cell!r}")
             return 2
+        for f in results.get(cell, []):
+            print(f"  {f.cell} {f.start}: {'ok' if f.good else 'FAIL'} start {f.start_error_m} replans {f.replans} "
+                  f"capture {f.call_to_capture_s} naive {f.naive_call_to_capture_s} {f.error}", flush=True)
         print(f"{cell}: {time.monotonic() - t0:.0f} s", flush=True)
     print()
     print("| cell                   | good  | start median m | worst m | replans | naive - flow s | failures |")
