@@ -271,36 +271,47 @@ class _ArduPlane:
 
 
 def _arduplane_flights(binary: str, speedup: float, n: int, winds, naive: bool) -> list[Flight]:
-    from loiterpath.fly import fly_to_sensor
-
     out = []
     for wind_spd, wind_from in winds:
         label = "arduplane" if not naive else "naive-arduplane"
         label += f" wind {wind_spd:g}" if wind_spd else " calm"
-        with _ArduPlane(binary, speedup, wind_spd, wind_from) as ap:
-            for k in range(n):
-                start = "hold" if k % 2 == 0 else "straight"
-                lat, lon, direction = _route(k)
-                try:
+        try:
+            out += _arduplane_cell(binary, speedup, n, wind_spd, wind_from, naive, label)
+        except Exception as exc:  # noqa: BLE001  (the SITL could not be staged: a row saying so)
+            out.append(Flight(label, "-", False, False, False, None, 0, None, error=f"{type(exc).__name__}: {exc}"))
+            print(f"  {label}: {exc}", flush=True)
+    return out
+
+
+def _arduplane_cell(binary: str, speedup: float, n: int, wind_spd: float, wind_from: float, naive: bool,
+                    label: str) -> list[Flight]:
+    from loiterpath.fly import fly_to_sensor
+
+    out = []
+    with _ArduPlane(binary, speedup, wind_spd, wind_from) as ap:
+        for k in range(n):
+            start = "hold" if k % 2 == 0 else "straight"
+            lat, lon, direction = _route(k)
+            try:
+                ap.stage(start)
+                res = fly_to_sensor(ap.link, sensor_lat=lat, sensor_lon=lon, radius_m=150.0, loiter_alt_m=100.0,
+                                    direction=direction, turns=1, until="turns")
+                err = res.start_error.distance_m if res.start_error else None
+                f = Flight(label, start, True, bool(res.report and res.report.passed), res.captured, err,
+                           res.replans, _call_to_capture(res), error=_check_failures(res))
+                if naive:
+                    from loiterpath.link.telemetry import wait_sample
                     ap.stage(start)
-                    res = fly_to_sensor(ap.link, sensor_lat=lat, sensor_lon=lon, radius_m=150.0, loiter_alt_m=100.0,
-                                        direction=direction, turns=1, until="turns")
-                    err = res.start_error.distance_m if res.start_error else None
-                    f = Flight(label, start, True, bool(res.report and res.report.passed), res.captured, err,
-                               res.replans, _call_to_capture(res), error=_check_failures(res))
-                    if naive:
-                        from loiterpath.link.telemetry import wait_sample
-                        ap.stage(start)
-                        s = wait_sample(ap.link, timeout_s=5.0)
-                        t_call = time.monotonic()
-                        del s
-                        f.naive_call_to_capture_s = _naive_capture(ap.link, res.plan, (lat, lon), t_call,
-                                                                   res.state.clock_rate, 300.0)
-                except Exception as exc:  # noqa: BLE001
-                    f = Flight(label, start, False, False, False, None, 0, None, error=f"{type(exc).__name__}: {exc}")
-                out.append(f)
-                print(f"  {f.cell} {f.start}: {'ok' if f.good else 'FAIL'} start {f.start_error_m} "
-                      f"capture {f.call_to_capture_s} naive {f.naive_call_to_capture_s} {f.error}", flush=True)
+                    s = wait_sample(ap.link, timeout_s=5.0)
+                    t_call = time.monotonic()
+                    del s
+                    f.naive_call_to_capture_s = _naive_capture(ap.link, res.plan, (lat, lon), t_call,
+                                                               res.state.clock_rate, 300.0)
+            except Exception as exc:  # noqa: BLE001
+                f = Flight(label, start, False, False, False, None, 0, None, error=f"{type(exc).__name__}: {exc}")
+            out.append(f)
+            print(f"  {f.cell} {f.start}: {'ok' if f.good else 'FAIL'} start {f.start_error_m} "
+                  f"capture {f.call_to_capture_s} naive {f.naive_call_to_capture_s} {f.error}", flush=True)
     return out
 
 
