@@ -20,6 +20,8 @@ from ..errors import OperationError
 CLOCK_RATE_RANGE = (0.05, 500.0)
 #: the two halves of the observation window must agree on the clock rate within this fraction
 CLOCK_STEADY_FRACTION = 0.3
+#: the largest receive-delay spread (RMS, wall s) taken for a link's jitter; more is queued telemetry
+MAX_JITTER_S = 0.25
 #: a state whose newest sample is older than this (wall s) is not fresh
 FRESH_S = 0.5
 #: vehicle time going back by more than this (s) is a reboot, not a reordered packet
@@ -106,7 +108,16 @@ def fit_clock(samples: Sequence[Any]) -> VehicleClock:
         # one half holds (almost) no wall time: its samples came in a burst
         raise OperationError("vehicle clock unsteady: the position samples came in a burst (queued "
                              "telemetry?); not planning from them")
-    if abs(halves[0] - halves[1]) > CLOCK_STEADY_FRACTION * rate:
+    # receive jitter (the fit's residual spread, in wall s) makes half-window rates scatter by about
+    # 2 x jitter / half span: allowed on top, so that a jittery radio is not taken for a stall
+    b = tm - rate * wm
+    jitter = math.sqrt(statistics.fmean((t - (rate * w + b)) ** 2 for w, t in zip(ws, ts))) / rate
+    if jitter > MAX_JITTER_S:
+        # no link's delay varies by seconds: part of the window was queued, not received live
+        raise OperationError(f"telemetry delays vary by {jitter:.2f} s (RMS) over the observation window: part "
+                             "of it was queued, not live; not planning from it")
+    allowed = CLOCK_STEADY_FRACTION + 4.0 * jitter / (0.5 * dw)
+    if abs(halves[0] - halves[1]) > allowed * rate:
         raise OperationError(f"vehicle clock unsteady: {halves[0]:.3g} then {halves[1]:.3g} x the wall clock "
                              "over the observation window; not planning from it")
     offset = max(t - rate * w for t, w in zip(ts, ws))

@@ -53,7 +53,7 @@ def test_queued_telemetry_is_refused():
     # half of it queued, half live: the halves disagree
     mixed = [_s(0.1 * k, 100.0 + 0.0001 * k) for k in range(200)] + [
         _s(20.0 + 0.1 * k, 100.02 + 0.1 * k) for k in range(1, 20)]
-    with pytest.raises(OperationError, match="unsteady|outside"):
+    with pytest.raises(OperationError, match="unsteady|outside|queued"):
         fit_clock(mixed)
 
 
@@ -210,3 +210,24 @@ def test_start_error_along_and_across():
     err = start_error(track, 2.5, HOME[0], HOME[1] + 0.0, 90.0)
     assert err.along_m == pytest.approx(57.5, abs=0.1) and err.cross_m == pytest.approx(-3.0, abs=0.1)
     assert position_at(track, 99.0) is None
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 10**6), rate=st.sampled_from([1.0, 5.0, 20.0]))
+def test_a_jittery_radio_link_is_a_steady_clock(seed, rate):
+    """Reproduction (bench_handover radio cell): over a link with 0.1-0.3 s one-way delay, a 1 s window
+    at 10 Hz (vehicle) was refused as "unsteady" (0.68 then 1.04 x the wall clock). Jitter is not a stall."""
+    import random
+
+    rng = random.Random(seed)
+    n = int(10 * rate)  # 10 Hz of vehicle time over one wall second
+    samples = sorted((_s(k / 10.0, (k / 10.0) / rate + 0.1 + 0.2 * rng.random()) for k in range(n)),
+                     key=lambda s: s.received_s)
+    # in arrival order; a reordered (older) sample is dropped as the Observer does
+    kept, last = [], -1.0
+    for s in samples:
+        if s.time_s > last:
+            kept.append(s)
+            last = s.time_s
+    clock = fit_clock(kept)
+    assert clock.rate == pytest.approx(rate, rel=0.6)
