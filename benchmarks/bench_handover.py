@@ -337,7 +337,8 @@ def main(argv=None) -> int:
     p.add_argument("--flights", type=int, default=None, help="flights per cell (default: the issue's counts)")
     p.add_argument("--unread-s", type=float, default=30.0)
     p.add_argument("--arduplane", default=os.environ.get("ARDUPLANE"), help="ArduPlane SITL binary")
-    p.add_argument("--arduplane-speedup", type=float, default=2.0)
+    p.add_argument("--arduplane-speedup", type=float, default=5.0,
+                   help="ArduPlane SITL speed-up (default 5; the brief asks 1-5x for hand-over timing)")
     p.add_argument("--json", default=None, help="also write the flights here")
     args = p.parse_args(argv)
     cells = [c.strip() for c in args.cells.split(",") if c.strip()]
@@ -376,7 +377,7 @@ def main(argv=None) -> int:
                 continue
             naive = cell == "naive-arduplane"
             winds = [(0.0, 0.0)] if naive else [(0.0, 0.0), (8.0, 250.0)]
-            flights = _arduplane_flights(args.arduplane, args.arduplane_speedup if naive else 5.0,
+            flights = _arduplane_flights(args.arduplane, args.arduplane_speedup,
                                          n(6 if naive else 5), winds, naive)
             for f in flights:
                 results.setdefault(f.cell, []).append(f)
