@@ -145,7 +145,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
                   encoding: Optional[str] = None, progress: Optional[ProgressCallback] = None,
                   record_tlog: Optional[str | Path] = None, check: bool = True, until: str = "turns",
                   capture_timeout_s: Optional[float] = None, latency_s: Optional[float] = None,
-                  max_replans: int = 3, replan_m: Optional[float] = None, state_window_s: float = 1.0,
+                  max_replans: int = 3, replan_m: Optional[float] = None, state_window_s: float = 0.5,
                   telemetry_hz: float = 10.0, lead_m: float = 0.0, upload_timeout_s: float = 1.5,
                   retries: int = 5, plan_options: Optional[dict] = None,
                   calibration: str = "auto") -> FlyResult:

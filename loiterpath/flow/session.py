@@ -29,7 +29,7 @@ class FlowOptions:
     """How the flow talks to the vehicle (wall seconds unless named otherwise)."""
 
     telemetry_hz: float = 10.0
-    state_window_s: float = 1.0
+    state_window_s: float = 0.5
     upload_timeout_s: float = 1.5
     retries: int = 5
     latency_s: Optional[float] = None   # upload + verify time to plan the moment for (None: measured)
