@@ -164,7 +164,6 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
     ``mission_may_be_partial``), :class:`OperationError` for a stale or implausible state or plan
     (nothing is flown then), :class:`InputError` for bad arguments.
     """
-    from .link import mission as lmission
     from .link.telemetry import TlogRecorder
     from .mission import make_plan
 

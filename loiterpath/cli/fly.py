@@ -62,6 +62,16 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _print_tail(res, written) -> None:
+    """The notes, the checker's summary and the files written, as every flight ends."""
+    for note in res.notes:
+        print(f"note: {note}")
+    if res.report is not None:
+        print(res.report.summary_text())
+    for p in written + ([res.track_path] if res.track_path else []):
+        print(f"wrote {p}")
+
+
 def _common(args):
     """The wind, and the options every flight shares, checked before connecting; the --out folder."""
     wind = None
@@ -124,12 +134,7 @@ def _run_tour(args) -> int:
         e = res.start_error
         print(f"start: {e.distance_m:.1f} m from the plan's start when the mission became active")
     print("tour completed" if res.completed else "tour NOT completed before the follow's time limit")
-    for note in res.notes:
-        print(f"note: {note}")
-    if res.report is not None:
-        print(res.report.summary_text())
-    for p in written + ([res.track_path] if res.track_path else []):
-        print(f"wrote {p}")
+    _print_tail(res, written)
     return 0 if res.completed and (res.report is None or res.report.passed) else 1
 
 
@@ -189,11 +194,5 @@ def run(args) -> int:
         print(f"loiter captured {res.capture_vehicle_s:.1f} s after the mission started")
     else:
         print("loiter NOT captured before the timeout")
-    for note in res.notes:
-        print(f"note: {note}")
-    if res.report is not None:
-        print(res.report.summary_text())
-    for p in written + ([res.track_path] if res.track_path else []):
-        print(f"wrote {p}")
-    ok = res.captured and (res.report is None or res.report.passed)
-    return 0 if ok else 1
+    _print_tail(res, written)
+    return 0 if res.captured and (res.report is None or res.report.passed) else 1

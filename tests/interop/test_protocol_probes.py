@@ -12,8 +12,6 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import random
-import socket
 import sys
 from pathlib import Path
 
@@ -87,19 +85,9 @@ def sim_obs(request, tmp_path_factory) -> dict:
 
 
 def _free_instance() -> int:
-    rng = random.Random()
-    for _ in range(200):
-        n = rng.randrange(1, 256)         # ArduPlane takes -I modulo 256
-        ok = True
-        for k in (0, 2, 3):
-            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-                try:
-                    s.bind(("127.0.0.1", 5760 + 10 * n + k))
-                except OSError:
-                    ok = False
-        if ok:
-            return n
-    raise RuntimeError("no free SITL instance")
+    from loiterpath.sim.arduplane import free_instance
+
+    return free_instance()
 
 
 @pytest.fixture(scope="module")

@@ -605,24 +605,10 @@ def fly_sim(sc, plan, wind, *, model=None, params=None, naive: bool = True, secs
 
 
 def free_instance(lo: int = 1, hi: int = 255) -> int:
-    """A SITL instance in ``lo..hi`` (ArduPlane takes -I modulo 256) whose ports are free now."""
-    import random
-    import socket
+    """A SITL instance in ``lo..hi`` whose ports are free now (the launcher's picker)."""
+    from loiterpath.sim.arduplane import free_instance as pick
 
-    rng = random.Random()
-    for _ in range(200):
-        n = rng.randrange(lo, hi + 1)
-        ok = True
-        for k in (0, 2, 3):
-            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-                try:
-                    s.bind(("127.0.0.1", 5760 + 10 * n + k))
-                except OSError:
-                    ok = False
-                    break
-        if ok:
-            return n
-    raise RuntimeError("no free SITL instance in 1..255")
+    return pick(lo, hi)
 
 
 def switch_time_from_tlog(tlog, first_seq: int, estimate_s: float, window_s: float = 4.0) -> Optional[float]:
