@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 from ..geo import WGS84
 from ..mission.items import Mission
@@ -125,9 +125,11 @@ QUICK_RESEND_MIN_S = 0.05
 QUICK_TRIES = 3
 
 
-def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str) -> tuple[float, float]:
-    """Send ``command``; re-send quickly (see above) while no ACK comes, then fall back to the usual
-    retries. Returns (sent, acked) wall times of the attempt that was answered."""
+def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str,
+                    took_effect: Optional[Callable[[], bool]] = None) -> tuple[float, float]:
+    """Send ``command``; re-send quickly (see above) while no ACK comes, unless ``took_effect()`` says
+    the vehicle already acts on it (its ACK was lost: a copy would restart the item), then fall back
+    to the usual retries. Returns (sent, acked or seen) wall times of the attempt that worked."""
     from ..link.command import MAV_RESULT_ACCEPTED, command_long, result_name, send_command
     from ..link.errors import CommandRejected
 
@@ -135,8 +137,13 @@ def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str) 
     for attempt in range(QUICK_TRIES):
         t_sent = time.monotonic()
         send_command(link, command, params, confirmation=attempt)
-        ack = link.recv_match("COMMAND_ACK", wait,
-                              condition=lambda m: m.command == command and link.addressed_to_me(m))
+        ack = None
+        deadline = t_sent + wait
+        while ack is None and time.monotonic() < deadline:
+            ack = link.recv_match("COMMAND_ACK", min(0.01, max(deadline - time.monotonic(), 0.0)),
+                                  condition=lambda m: m.command == command and link.addressed_to_me(m))
+            if ack is None and took_effect is not None and took_effect():
+                return t_sent, time.monotonic()
         if ack is not None:
             if ack.result != MAV_RESULT_ACCEPTED:
                 raise CommandRejected(f"{what} refused by the vehicle: {result_name(ack.result)}", command=command,
@@ -147,20 +154,34 @@ def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str) 
     return t_sent, time.monotonic()
 
 
-def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, rtt_s: float = 0.05) -> Switch:
+def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, rtt_s: float = 0.05,
+               mission_current: Optional[Sequence[tuple[float, int, int, int]]] = None) -> Switch:
     """Send the switch (set current in AUTO, else the mode change to AUTO) and time it; ``rtt_s``:
-    the command round trip (wall s) that paces a re-send."""
+    the command round trip (wall s) that paces a re-send; ``mission_current``: the observer's
+    MISSION_CURRENT log, which tells a lost ACK from a lost command."""
     from ..link.vehicle import MAV_CMD_DO_SET_MODE, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode_number
     from ..mission.items import MAV_CMD_DO_SET_MISSION_CURRENT
 
+    t0 = time.monotonic()
+
+    def took_effect() -> bool:
+        if mission_current is None:
+            return False
+        for received, seq, state, mode in reversed(mission_current):
+            if received < t0:
+                return False
+            if seq == first_seq and (in_auto or mode == 1 or state == 3):
+                return True
+        return False
+
     if in_auto:
         t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MISSION_CURRENT, (first_seq,), rtt_s,
-                                        f"set current mission item {first_seq}")
+                                        f"set current mission item {first_seq}", took_effect)
         via = "set current"
     else:
         _, (p2, p3) = mode_number(link, "AUTO")
         t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3),
-                                        rtt_s, "set mode AUTO")
+                                        rtt_s, "set mode AUTO", took_effect)
         via = "mode"
     active = 0.5 * (t_sent + t_ack)
     return Switch(sent_s=t_sent, acked_s=t_ack, active_wall_s=active, active_vehicle_s=clock.vehicle_at(active),

@@ -193,7 +193,7 @@ def hand_over(link, observer: Observer, obs: Observation, opts: FlowOptions, *,
                      f"{late:.2f} s: planned again for a later one")
     observer.reached.clear()  # from here on, items of the new mission
     switch = dataclasses.replace(switch_now(link, in_auto=obs.in_auto, first_seq=handed.first_seq, clock=clock,
-                                            rtt_s=model.rtt_cmd_s),
+                                            rtt_s=model.rtt_cmd_s, mission_current=observer.mission_current),
                                  waited_s=waited, planned_send_s=t_send, moment_vehicle_s=moment.vehicle_s)
     # the activation by the vehicle's own MISSION_CURRENT when it streams it
     until = time.monotonic() + max(0.3, 3.0 / (opts.telemetry_hz * clock.rate))
