@@ -117,33 +117,41 @@ def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock
             return target, clock, False
 
 
-#: the switch is re-sent when no COMMAND_ACK came within this many round trips (at least
-#: QUICK_RESEND_MIN_S): a copy goes out only when the first was most likely lost. Never two at once:
-#: a second DO_SET_MISSION_CURRENT restarts the first item on ArduPlane (its arc is then flown again)
-QUICK_RESEND_RTTS = 3.0
-QUICK_RESEND_MIN_S = 0.05
+#: the switch is re-sent only on evidence that it was lost: no ACK, and a MISSION_CURRENT sent after it
+#: should have taken effect (QUICK_RESEND_RTTS round trips, at least QUICK_RESEND_MIN_S) still shows the
+#: old state. Silence (a busy machine) is no evidence, and never two at once: a second
+#: DO_SET_MISSION_CURRENT restarts the first item on ArduPlane (its arc is then flown again).
+#: Without MISSION_CURRENT, a re-send follows COMMAND_TIMEOUT_S of silence.
+QUICK_RESEND_RTTS = 2.0
+QUICK_RESEND_MIN_S = 0.02
 QUICK_TRIES = 3
+COMMAND_TIMEOUT_S = 1.5
+#: vehicle seconds after the command's expected arrival before an old-state report counts as a loss
+SWITCH_SETTLE_VEHICLE_S = 0.2
 
 
 def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str,
-                    took_effect: Optional[Callable[[], bool]] = None) -> tuple[float, float]:
-    """Send ``command``; re-send quickly (see above) while no ACK comes, unless ``took_effect()`` says
-    the vehicle already acts on it (its ACK was lost: a copy would restart the item), then fall back
-    to the usual retries. Returns (sent, acked or seen) wall times of the attempt that worked."""
+                    state: Optional[Callable[[float], Optional[bool]]] = None) -> tuple[float, float]:
+    """Send ``command``; re-send while it looks lost (above), then fall back to the usual retries.
+    ``state(since)``: True when the vehicle shows the switch, False when a report received after
+    ``since`` still shows the old state, None without such a report. Returns (sent, acked or seen)."""
     from ..link.command import MAV_RESULT_ACCEPTED, command_long, result_name, send_command
     from ..link.errors import CommandRejected
 
-    wait = max(QUICK_RESEND_RTTS * rtt_s, QUICK_RESEND_MIN_S)
+    settle = max(QUICK_RESEND_RTTS * rtt_s, QUICK_RESEND_MIN_S)
     for attempt in range(QUICK_TRIES):
         t_sent = time.monotonic()
         send_command(link, command, params, confirmation=attempt)
         ack = None
-        deadline = t_sent + wait
-        while ack is None and time.monotonic() < deadline:
-            ack = link.recv_match("COMMAND_ACK", min(0.01, max(deadline - time.monotonic(), 0.0)),
+        while ack is None and time.monotonic() < t_sent + COMMAND_TIMEOUT_S:
+            ack = link.recv_match("COMMAND_ACK", 0.01,
                                   condition=lambda m: m.command == command and link.addressed_to_me(m))
-            if ack is None and took_effect is not None and took_effect():
-                return t_sent, time.monotonic()
+            if ack is None and state is not None:
+                seen = state(t_sent + settle)
+                if seen:
+                    return t_sent, time.monotonic()  # acting on it: its ACK is late or lost
+                if seen is False:
+                    break  # the vehicle reported the old state after it should have switched: lost
         if ack is not None:
             if ack.result != MAV_RESULT_ACCEPTED:
                 raise CommandRejected(f"{what} refused by the vehicle: {result_name(ack.result)}", command=command,
@@ -155,7 +163,7 @@ def _switch_command(link, command: int, params: tuple, rtt_s: float, what: str,
 
 
 def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, rtt_s: float = 0.05,
-               mission_current: Optional[Sequence[tuple[float, int, int, int]]] = None) -> Switch:
+               mission_current: Optional[Sequence[tuple]] = None) -> Switch:
     """Send the switch (set current in AUTO, else the mode change to AUTO) and time it; ``rtt_s``:
     the command round trip (wall s) that paces a re-send; ``mission_current``: the observer's
     MISSION_CURRENT log, which tells a lost ACK from a lost command."""
@@ -164,24 +172,32 @@ def switch_now(link, *, in_auto: bool, first_seq: int, clock: VehicleClock, rtt_
 
     t0 = time.monotonic()
 
-    def took_effect() -> bool:
-        if mission_current is None:
-            return False
-        for received, seq, state, mode in reversed(mission_current):
+    def switched(since_wall: float) -> Optional[bool]:
+        """True: a report since the call shows the switch; False: one sent (by the vehicle's clock)
+        after the command should have taken effect by ``since_wall`` still shows the old state; None:
+        no report tells (dispatch times would not do: a starved ground station stamps late)."""
+        since_v = clock.vehicle_at(since_wall) + SWITCH_SETTLE_VEHICLE_S
+        old_after = False
+        for entry in reversed(mission_current or ()):
+            received, seq, mstate, mode, sent_v = entry[:5]
             if received < t0:
-                return False
-            if seq == first_seq and (in_auto or mode == 1 or state == 3):
+                break
+            if seq == first_seq and (in_auto or mode == 1 or mstate == 3):
                 return True
-        return False
+            if sent_v >= since_v:
+                old_after = True
+        return False if old_after else None
 
     if in_auto:
         t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MISSION_CURRENT, (first_seq,), rtt_s,
-                                        f"set current mission item {first_seq}", took_effect)
+                                        f"set current mission item {first_seq}",
+                                        switched if mission_current is not None else None)
         via = "set current"
     else:
         _, (p2, p3) = mode_number(link, "AUTO")
         t_sent, t_ack = _switch_command(link, MAV_CMD_DO_SET_MODE, (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, p2, p3),
-                                        rtt_s, "set mode AUTO", took_effect)
+                                        rtt_s, "set mode AUTO",
+                                        switched if mission_current is not None else None)
         via = "mode"
     active = 0.5 * (t_sent + t_ack)
     return Switch(sent_s=t_sent, acked_s=t_ack, active_wall_s=active, active_vehicle_s=clock.vehicle_at(active),
@@ -197,11 +213,11 @@ def _sent_vehicle_s(clock: VehicleClock, received_wall_s: float) -> float:
 BRACKET_MAX_S = 0.6
 
 
-def activation_from_telemetry(mission_current: Sequence[tuple[float, int, int, int]], sent_wall_s: float, *,
+def activation_from_telemetry(mission_current: Sequence[tuple], sent_wall_s: float, *,
                               in_auto: bool, first_seq: int, clock: VehicleClock) -> Optional[float]:
     """Vehicle time the switch took effect, from MISSION_CURRENT (see the module doc), or None."""
     def new(entry) -> bool:
-        _, seq, state, mode = entry
+        seq, state, mode = entry[1], entry[2], entry[3]
         if in_auto:
             return seq == first_seq
         return seq == first_seq and (mode == 1 or state == 3)

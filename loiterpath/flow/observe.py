@@ -192,8 +192,9 @@ class Observer:
         self.samples: list = []        # every TelemetrySample, in order
         self.positions: list = []      # the GLOBAL_POSITION_INT messages behind them
         self.reached: list[int] = []
-        #: (received wall s, seq, mission_state, mission_mode) of every MISSION_CURRENT
-        self.mission_current: list[tuple[float, int, int, int]] = []
+        #: (received wall s, seq, mission_state, mission_mode, vehicle time of the position before it)
+        #: of every MISSION_CURRENT: the stream's order dates it on the vehicle's clock
+        self.mission_current: list[tuple[float, int, int, int, float]] = []
         self.wind_msg: Any = None      # the newest WIND (ArduPilot) or WIND_COV (PX4)
         self.wind_received_s: Optional[float] = None
         self._taken = 0
@@ -209,7 +210,8 @@ class Observer:
             self.wind_received_s = time.monotonic()
         elif mtype == "MISSION_CURRENT":
             self.mission_current.append((time.monotonic(), int(msg.seq), int(getattr(msg, "mission_state", 0) or 0),
-                                         int(getattr(msg, "mission_mode", 0) or 0)))
+                                         int(getattr(msg, "mission_mode", 0) or 0),
+                                         self.samples[-1].time_s if self.samples else float("-inf")))
         s = self.tracker.update(msg)
         if s is not None:
             last = self.samples[-1].time_s if self.samples else None
