@@ -55,6 +55,7 @@ class VehicleClock:
     rate: float
     offset_s: float
     downlink_s: float = 0.0
+    rate_se: float = 0.0  # the rate's standard error (least squares): large on a short, jittery window
 
     def vehicle_at(self, wall_s: float) -> float:
         return self.rate * (wall_s + self.downlink_s) + self.offset_s
@@ -63,7 +64,7 @@ class VehicleClock:
         return (vehicle_s - self.offset_s) / self.rate - self.downlink_s
 
     def with_downlink(self, downlink_s: float) -> "VehicleClock":
-        return VehicleClock(self.rate, self.offset_s, max(float(downlink_s), 0.0))
+        return VehicleClock(self.rate, self.offset_s, max(float(downlink_s), 0.0), self.rate_se)
 
 
 def drain(link, *, max_messages: int = 1_000_000) -> int:
@@ -121,7 +122,9 @@ def fit_clock(samples: Sequence[Any]) -> VehicleClock:
         raise OperationError(f"vehicle clock unsteady: {halves[0]:.3g} then {halves[1]:.3g} x the wall clock "
                              "over the observation window; not planning from it")
     offset = max(t - rate * w for t, w in zip(ts, ws))
-    return VehicleClock(rate=rate, offset_s=offset)
+    sxx = sum((w - wm) ** 2 for w in ws)
+    rate_se = (jitter * rate) / math.sqrt(sxx) if sxx > 0 else math.inf
+    return VehicleClock(rate=rate, offset_s=offset, rate_se=rate_se)
 
 
 def _wrap180(a: float) -> float:

@@ -103,6 +103,29 @@ def _refit(clock: VehicleClock, samples: Sequence[Any], model: LinkModel) -> Veh
         return clock
 
 
+#: the clock rate's relative standard error the observation waits for, and how long it may wait
+RATE_SE_TARGET = 0.03
+CLOCK_WINDOW_MAX_S = 4.0
+
+
+def observe_clock(link, observer: Observer, t_fresh: float) -> VehicleClock:
+    """The clock from everything seen since ``t_fresh``, observed longer (up to CLOCK_WINDOW_MAX_S of
+    wall time) while its rate is uncertain or the window looks unsteady: on a jittery radio a short
+    window cannot pin the rate, and is not a stall. Raises what :func:`fit_clock` raises, at the end."""
+    while True:
+        seen = [s for s in observer.samples if s.received_s > t_fresh]
+        span = seen[-1].received_s - seen[0].received_s if len(seen) >= 2 else 0.0
+        try:
+            clock = fit_clock(seen)
+        except OperationError:
+            if span >= CLOCK_WINDOW_MAX_S:
+                raise
+            clock = None
+        if clock is not None and (clock.rate_se <= RATE_SE_TARGET * clock.rate or span >= CLOCK_WINDOW_MAX_S):
+            return clock
+        observer.wait_samples(link, len(seen) + 3, after_s=t_fresh, timeout_s=5.0)
+
+
 def observe_vehicle(link, observer: Observer, opts: FlowOptions, wind_ms: Optional[Sequence[float]],
                     notes: list) -> Observation:
     """Step 1-2: only what the vehicle sends from now on; the link timed; clock, state and wind."""
@@ -119,7 +142,7 @@ def observe_vehicle(link, observer: Observer, opts: FlowOptions, wind_ms: Option
     if opts.latency_s is not None:
         model = dataclasses.replace(model, given_s=float(opts.latency_s), calibration="given")
     observer.wait_samples(link, 5, after_s=t_fresh, span_s=opts.state_window_s, timeout_s=5.0)
-    clock = fit_clock(observer.window(opts.state_window_s)).with_downlink(model.downlink_min_s)
+    clock = observe_clock(link, observer, t_fresh).with_downlink(model.downlink_min_s)
     state = measure_state(observer.window(opts.state_window_s), clock.rate)
     wind = choose_wind(wind_ms, observer.wind_msg)
     notes.append(wind.describe())

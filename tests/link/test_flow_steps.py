@@ -231,3 +231,45 @@ def test_a_jittery_radio_link_is_a_steady_clock(seed, rate):
             last = s.time_s
     clock = fit_clock(kept)
     assert clock.rate == pytest.approx(rate, rel=0.6)
+
+
+class _JitteryLink:
+    """Feeds an Observer position samples as a 0.1-0.3 s radio would deliver them, one per recv()."""
+
+    def __init__(self, observer, rate, seed, burst=False):
+        import random
+
+        self.obs, self.rate, self.rng = observer, rate, random.Random(seed)
+        self.k, self.burst, self.now = 0, burst, 1000.0
+
+    def recv(self, timeout_s):
+        self.k += 1
+        t = self.k * 0.1
+        self.now += 0.1 / self.rate
+        w = (100.0 + 0.0001 * self.k) if self.burst else self.now + 0.1 + 0.2 * self.rng.random()
+        if not self.obs.samples or t > self.obs.samples[-1].time_s:
+            self.obs.samples.append(_s(t, w))
+        return None
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10**6), rate=st.sampled_from([1.0, 5.0]))
+def test_the_flow_observes_a_jittery_radio_until_its_clock_is_known(seed, rate):
+    """Reproduction (bench_handover radio cell, 0.1-0.3 s delay): 2 of 5 flights were refused as an
+    unsteady clock from a 0.5 s window. The flow now observes longer until the rate is pinned."""
+    from loiterpath.flow.session import CLOCK_WINDOW_MAX_S, RATE_SE_TARGET, observe_clock
+
+    obs = SimpleNamespace(samples=[])
+    link = _JitteryLink(obs, rate, seed)
+
+    def wait_samples(link_, count, *, after_s=0.0, span_s=0.0, timeout_s=5.0):
+        while len([s for s in obs.samples if s.received_s > after_s]) < count:
+            link_.recv(0.05)
+
+    obs.wait_samples = wait_samples
+    for _ in range(6):
+        link.recv(0.0)
+    clock = observe_clock(link, obs, 0.0)
+    span = obs.samples[-1].received_s - obs.samples[0].received_s
+    assert clock.rate_se <= RATE_SE_TARGET * clock.rate or span >= CLOCK_WINDOW_MAX_S
+    assert clock.rate == pytest.approx(rate, rel=0.1)
