@@ -104,7 +104,7 @@ def _refit(clock: VehicleClock, samples: Sequence[Any], model: LinkModel) -> Veh
 
 
 #: the clock rate's relative standard error the observation waits for, and how long it may wait
-RATE_SE_TARGET = 0.03
+RATE_SE_TARGET = 0.015
 CLOCK_WINDOW_MAX_S = 4.0
 
 

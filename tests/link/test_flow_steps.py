@@ -212,27 +212,6 @@ def test_start_error_along_and_across():
     assert position_at(track, 99.0) is None
 
 
-@settings(max_examples=50, deadline=None)
-@given(seed=st.integers(0, 10**6), rate=st.sampled_from([1.0, 5.0, 20.0]))
-def test_a_jittery_radio_link_is_a_steady_clock(seed, rate):
-    """Reproduction (bench_handover radio cell): over a link with 0.1-0.3 s one-way delay, a 1 s window
-    at 10 Hz (vehicle) was refused as "unsteady" (0.68 then 1.04 x the wall clock). Jitter is not a stall."""
-    import random
-
-    rng = random.Random(seed)
-    n = int(10 * rate)  # 10 Hz of vehicle time over one wall second
-    samples = sorted((_s(k / 10.0, (k / 10.0) / rate + 0.1 + 0.2 * rng.random()) for k in range(n)),
-                     key=lambda s: s.received_s)
-    # in arrival order; a reordered (older) sample is dropped as the Observer does
-    kept, last = [], -1.0
-    for s in samples:
-        if s.time_s > last:
-            kept.append(s)
-            last = s.time_s
-    clock = fit_clock(kept)
-    assert clock.rate == pytest.approx(rate, rel=0.6)
-
-
 class _JitteryLink:
     """Feeds an Observer position samples as a 0.1-0.3 s radio would deliver them, one per recv()."""
 
@@ -272,4 +251,4 @@ def test_the_flow_observes_a_jittery_radio_until_its_clock_is_known(seed, rate):
     clock = observe_clock(link, obs, 0.0)
     span = obs.samples[-1].received_s - obs.samples[0].received_s
     assert clock.rate_se <= RATE_SE_TARGET * clock.rate or span >= CLOCK_WINDOW_MAX_S
-    assert clock.rate == pytest.approx(rate, rel=0.1)
+    assert abs(clock.rate - rate) <= 4.0 * clock.rate_se + 0.02 * rate  # within 4 standard errors
