@@ -202,7 +202,7 @@ def fly_to_sensor(link, *, sensor_lat: float, sensor_lon: float, radius_m: float
         def plan_at(moment: HandoverMoment):
             p = moment.pose
             return make_plan(start_lat=p.lat_deg, start_lon=p.lon_deg, start_alt_m=p.alt_rel_m,
-                             heading_deg=p.heading_deg, **plan_kw)
+                             heading_deg=p.heading_deg, turning=p.turning, **plan_kw)
 
         def sane(plan, state, moment) -> None:
             check_plan(plan, state, moment, sensor_lat=sensor_lat, sensor_lon=sensor_lon)

@@ -122,7 +122,7 @@ def fly_tour(link, *, sensors: Sequence[Any], end: str = "hold", return_to: Opti
             p = moment.pose
             return make_tour_plan(start_lat=p.lat_deg, start_lon=p.lon_deg, start_alt_m=p.alt_rel_m,
                                   heading_deg=p.heading_deg, sensors=sensors, end=end, return_to=return_to,
-                                  method=method, time_limit_s=time_limit_s, **kw)
+                                  method=method, time_limit_s=time_limit_s, turning=p.turning, **kw)
 
         def sane(tour, state, moment) -> None:
             check_start(tour.start[0], tour.start[1], state, moment)

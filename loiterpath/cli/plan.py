@@ -51,6 +51,9 @@ def register(subparsers) -> None:
                    help="aircraft position (deg) and altitude (m above home)")
     a.add_argument("--heading", type=float, required=True, metavar="DEG",
                    help="aircraft compass heading (deg from north, clockwise)")
+    a.add_argument("--turning", choices=("cw", "ccw"), default=None,
+                   help="the aircraft is turning this way now (a hold): the path does not start by "
+                        "reversing that bank (default: straight flight)")
     a.add_argument("--turn-radius", type=float, metavar="M", help="turn radius to plan with (m)")
     a.add_argument("--airspeed", type=float, metavar="MS", help="airspeed (m/s); with --bank-limit "
                    "it sets the turn radius, with --turn-radius only the times")
@@ -111,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
             airspeed_ms=args.airspeed, bank_limit_deg=args.bank_limit, wind_ms=wind,
             true_airspeed_ms=args.true_airspeed, direction=args.direction, turns=args.turns, after=args.after, autopilot=args.autopilot,
             encoding=args.encoding, loiter_model=model, l1_period_s=args.l1_period, home=args.home,
+            turning=args.turning,
         )
     except InputError as exc:
         raise InputError(_cli_names(str(exc))) from None

@@ -23,6 +23,8 @@ from ..geo import WGS84, LocalFrame
 from .observe import AircraftState, VehicleClock
 
 HOLD_MIN_ARC_DEG = 60.0
+#: a turn slower than this (deg/s; about 7 deg of bank at 23 m/s) is no turn to keep: reversing it costs little
+TURNING_MIN_DPS = 3.0
 HOLD_FIT_RMS_M = 4.0
 _STEP_S = 0.05
 
@@ -37,6 +39,7 @@ class PredictedPose:
     heading_deg: float
     horizon_s: float
     how: str = "constant turn"  # "hold circle", "constant turn" or "straight"
+    turning: Optional[str] = None  # "cw"/"ccw": the way it turns then (None: straight or nearly)
 
 
 @dataclass(frozen=True)
@@ -79,8 +82,9 @@ def predict_pose(lat_deg: float, lon_deg: float, alt_rel_m: float, course_deg: f
     dist = math.hypot(north, east)
     az = math.degrees(math.atan2(east, north))
     lon2, lat2, _ = WGS84.fwd(lon_deg, lat_deg, az, dist) if dist > 1e-6 else (lon_deg, lat_deg, 0)
+    turning = None if abs(turn_rate_dps) < TURNING_MIN_DPS else ("cw" if turn_rate_dps > 0 else "ccw")
     return PredictedPose(float(lat2), float(lon2), alt_rel_m, (course_deg + math.degrees(dpsi)) % 360.0,
-                         horizon_s, "constant turn")
+                         horizon_s, "constant turn", turning)
 
 
 def fit_hold(samples: Sequence[Any]) -> Optional[HoldCircle]:
@@ -143,7 +147,8 @@ def predict_on_hold(hold: HoldCircle, state: AircraftState, airspeed_ms: float, 
     lat, lon = frame.to_geodetic(hold.radius_m * math.cos(phi), hold.radius_m * math.sin(phi))
     heading_math = phi + sign * math.pi / 2
     compass = (90.0 - math.degrees(heading_math)) % 360.0
-    return PredictedPose(float(lat), float(lon), state.alt_rel_m, compass, horizon_s, "hold circle")
+    return PredictedPose(float(lat), float(lon), state.alt_rel_m, compass, horizon_s, "hold circle",
+                         "cw" if hold.cw else "ccw")
 
 
 def predict(state: AircraftState, hold: Optional[HoldCircle], airspeed_ms: Optional[float],

@@ -127,6 +127,19 @@ def _drop_sliver_arcs(path):
     return type(path)(path.start, keep, path.turn_radius, path.direction)
 
 
+def _keep_turn(free, circle: float, rho: float, direction: str, turning: str, notes: list):
+    """``free`` when it does not reverse the aircraft's current turn, else the shortest path that does
+    not (a bank reversal at the start is flown off any path: docs/sim-fidelity.md)."""
+    from ..dubins.with_turn import keeps_turn, shortest_path_with_turn
+
+    if keeps_turn(free, turning):
+        return free
+    kept = shortest_path_with_turn(free.start, (0.0, 0.0), circle, rho, direction, turning)
+    notes.append(f"start: the aircraft turns {turning}; the path keeps that turn ({kept.word}, {kept.length:.0f} m) "
+                 f"rather than reversing it at once ({free.word}, {free.length:.0f} m)")
+    return kept
+
+
 def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading_deg: float,
               sensor_lat: float, sensor_lon: float, radius_m: float, loiter_alt_m: float,
               turn_radius_m: Optional[float] = None, airspeed_ms: Optional[float] = None,
@@ -139,7 +152,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
               max_climb_gradient: float = DEFAULT_MAX_CLIMB_GRADIENT,
               max_descent_gradient: Optional[float] = None, bank_margin: float = DEFAULT_BANK_MARGIN,
               chord_tolerance_m: float = DEFAULT_CHORD_TOLERANCE_M,
-              min_wp_spacing_m: Optional[float] = None, start_waypoint: Optional[bool] = None) -> Plan:
+              min_wp_spacing_m: Optional[float] = None, start_waypoint: Optional[bool] = None,
+              turning: Optional[str] = None) -> Plan:
     """Plan the shortest flyable route from the aircraft to a loiter over the sensor.
 
     Aircraft: ``start_lat``/``start_lon`` (deg), ``start_alt_m`` (m above home), ``heading_deg``
@@ -156,7 +170,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     ``encoding`` "arcs"/"waypoints" (None: the autopilot's default). ``loiter_model``: flown vs
     commanded radius (None: :meth:`LoiterModel.for_l1_period` of ``l1_period_s`` on ArduPilot,
     the identity on PX4). ``home``: (lat, lon, alt AMSL m) for the EAS2TAS altitude and the seq-0
-    placeholder (None: sea level, placeholder at the start). ``max_climb_gradient`` /
+    placeholder (None: sea level, placeholder at the start). ``turning``: "cw"/"ccw" when the
+    aircraft is in a turn that way at the start (a hold): the path then does not start with the
+    opposite turn (:func:`loiterpath.dubins.shortest_path_with_turn`). ``max_climb_gradient`` /
     ``max_descent_gradient``: altitude change per metre of path. ``bank_margin``: radius margin
     over the bank limit. ``chord_tolerance_m`` / ``min_wp_spacing_m``: waypoint sampling.
     ``start_waypoint``: a waypoint at the path's start before a first waypoint leg (True for a
@@ -204,6 +220,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         if len(home) != 3 or not all(math.isfinite(v) for v in home):
             raise InputError(f"home must be three finite numbers (lat, lon, alt AMSL m), got {home!r}")
         _check_lat_lon(home[0], home[1], "home")
+    if turning not in (None, "cw", "ccw"):
+        raise InputError(f"turning must be 'cw', 'ccw' or None, got {turning!r}")
     if start_waypoint is not None and not isinstance(start_waypoint, bool):
         raise InputError(f"start_waypoint must be True, False or None, got {start_waypoint!r}")
     if loiter_model is not None and not isinstance(loiter_model, LoiterModel):
@@ -319,6 +337,8 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         path = shortest_path_to_circle((x0, y0, theta0), (0.0, 0.0), circle, rho, direction)
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    if turning is not None:
+        path = _keep_turn(path, circle, rho, direction, turning, notes)
     arrival_dir = path.direction or ("ccw" if direction == "either" else direction)
     if direction != "either" and arrival_dir != direction:  # pragma: no cover - solver contract
         raise InputError(f"direction: the solver arrived {arrival_dir}, not {direction}")
@@ -408,6 +428,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         "sampling": ({"chord_tolerance_m": chord_tolerance_m, "min_spacing_m": min_spacing,
                       "arc_step_m": sampling.arc_step_m} if sampling is not None else None),
         "start_local": [x0, y0, theta0],
+        "start_turning": turning,
     }
     return Plan(
         origin_lat=sensor_lat, origin_lon=sensor_lon, start_lat=start_lat, start_lon=start_lon,

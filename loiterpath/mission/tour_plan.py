@@ -132,11 +132,11 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
                    end: str = "hold", return_to: Optional[Sequence[float]] = None,
                    autopilot: str = "ardupilot", encoding: Optional[str] = None,
                    home: Optional[Sequence[float]] = None, method: str = "auto",
-                   time_limit_s: Optional[float] = None) -> TourPlan:
+                   time_limit_s: Optional[float] = None, turning: Optional[str] = None) -> TourPlan:
     """Plan a data-collection tour. ``sensors``: :class:`Sensor` list; ``end`` "hold" (circle the
     last sensor) or "return" to ``return_to`` (lat, lon, radius m; default: the start with a
-    150 m circle). Speeds, turn radius, autopilot, encoding and home as :func:`.planner.make_plan`.
-    Raises :class:`InputError` naming the bad input."""
+    150 m circle). Speeds, turn radius, autopilot, encoding, home and ``turning`` as
+    :func:`.planner.make_plan`. Raises :class:`InputError` naming the bad input."""
     from ..tour import Loiter, ReturnTo, plan_tour
 
     sensors = list(sensors)
@@ -148,7 +148,8 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
     base = make_plan(start_lat=start_lat, start_lon=start_lon, start_alt_m=start_alt_m, heading_deg=heading_deg,
                      sensor_lat=first.lat, sensor_lon=first.lon, radius_m=first.radius_m, loiter_alt_m=first.alt_m,
                      turn_radius_m=turn_radius_m, airspeed_ms=airspeed_ms, bank_limit_deg=bank_limit_deg,
-                     direction=first.direction, turns=first.turns, autopilot=autopilot, encoding=encoding, home=home)
+                     direction=first.direction, turns=first.turns, autopilot=autopilot, encoding=encoding, home=home,
+                     turning=turning)
     model = LoiterModel.from_dict(base.extra["loiter_model"])
     home_amsl = float(base.extra["home_alt_amsl_m"])
     rho = base.turn_radius_m
@@ -180,7 +181,7 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
         rx, ry = frame.to_local(rlat, rlon)
         ret = ReturnTo(float(rx), float(ry), float(rrad))
         ret_geo = (rlat, rlon, rrad)
-    res = plan_tour(start, loiters, rho, end=ret, method=method, time_limit_s=time_limit_s)
+    res = plan_tour(start, loiters, rho, end=ret, method=method, time_limit_s=time_limit_s, turning=turning)
     tas = float(base.extra["true_airspeed_ms"])
     visits = res.visits
     lo_rows = []
@@ -189,7 +190,7 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
         sg = 1.0 if v.direction == "ccw" else -1.0
         lo_rows.append({"x": lo.x_m, "y": lo.y_m, "r": circles[v.index], "nav_r": navs[v.index],
                         "commanded": commanded[v.index], "sigma": sg, "turns": lo.turns, "alt": lo.alt_m,
-                        "departure": v.departure_rad,
+                        "arrival": v.arrival_rad, "departure": v.departure_rad,
                         "loiter_time_s": lo.turns * _circle_time(circles[v.index], v.direction, tas, (0.0, 0.0))})
     alts = [start_alt_m] + [loiters[v.index].alt_m for v in visits]
     if ret is not None:
@@ -199,8 +200,10 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
         a0, a1, ln = alts[k], alts[k + 1], max(res.paths[k].length, 1e-9)
         return lambda s: a0 + (a1 - a0) * np.clip(np.asarray(s, dtype=float), 0.0, ln) / ln
 
-    def sampler(k, path):
-        return sample_waypoints(path, start_alt_m=alts[k], target_alt_m=alts[k + 1], max_climb_gradient=1.0)
+    def sampler(k, path, k_end=None):
+        """Waypoints of legs k..k_end (one path when 0-turn visits join them)."""
+        end_k = k if k_end is None else k_end
+        return sample_waypoints(path, start_alt_m=alts[k], target_alt_m=alts[end_k + 1], max_climb_gradient=1.0)
 
     hold = None
     if ret is not None:

@@ -86,10 +86,12 @@ class Visit:
 
 
 def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: float,
-               end: Optional[ReturnTo] = None):
+               end: Optional[ReturnTo] = None, turning: Optional[str] = None):
     """The legs of one tour as :class:`~loiterpath.dubins.DubinsPath` (leg 0 from the start, then
-    one per loiter after the first, then the return leg if ``end``) and its :class:`Visit` list."""
-    from ..dubins import shortest_path_to_circle
+    one per loiter after the first, then the return leg if ``end``) and its :class:`Visit` list.
+    ``turning`` "cw"/"ccw": the aircraft turns that way at the start, and leg 0 keeps that turn
+    (:func:`~loiterpath.dubins.shortest_path_with_turn`)."""
+    from ..dubins import shortest_path_to_circle, shortest_path_with_turn
 
     cx, cy, r, _ = _arrays(loiters)
     rho = float(turn_radius_m)
@@ -100,7 +102,10 @@ def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: f
     visits = []
     pose = tuple(float(v) for v in start)
     for k, (i, sg) in enumerate(zip(order, sigmas)):
-        p = shortest_path_to_circle(pose, (cx[i], cy[i]), r[i], rho, name[sg])
+        if k == 0 and turning is not None:
+            p = shortest_path_with_turn(pose, (cx[i], cy[i]), r[i], rho, name[sg], turning)
+        else:
+            p = shortest_path_to_circle(pose, (cx[i], cy[i]), r[i], rho, name[sg])
         paths.append(p)
         ex, ey, _ = p.end
         alpha = float(angle_of(cx[i], cy[i], ex, ey))

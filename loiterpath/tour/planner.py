@@ -61,11 +61,13 @@ def _centre_order(start, loiters, end, time_limit_s: float) -> list[int]:
 
 def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: float, *,
               end: Optional[ReturnTo] = None, method: str = "auto", time_limit_s: Optional[float] = None,
-              neighbours: int = NEIGHBOURS) -> TourResult:
+              neighbours: int = NEIGHBOURS, turning: Optional[str] = None) -> TourResult:
     """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
     ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
     "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
-    the heuristic's budget from the start of planning (None: :func:`default_budget_s`)."""
+    the heuristic's budget from the start of planning (None: :func:`default_budget_s`). ``turning``
+    "cw"/"ccw": the aircraft turns that way at the start; the order is chosen as if it did not,
+    then the first leg keeps the turn (:func:`.cost.tour_paths`; ``proven`` then False)."""
     t0 = time.perf_counter()
     loiters = list(loiters)
     if not loiters:
@@ -122,7 +124,15 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             cost, order, sigmas = improve(start, loiters, order, sigmas, rho, cm, end, neighbours=near,
                                           time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
         proven = False
-    paths, visits = tour_paths(start, loiters, order, sigmas, rho, end)
+    paths, visits = tour_paths(start, loiters, order, sigmas, rho, end, turning)
+    if turning is not None and proven:
+        from ..dubins import shortest_path_to_circle
+        from ..dubins.with_turn import keeps_turn
+
+        lo = loiters[order[0]]
+        free = shortest_path_to_circle(tuple(map(float, start)), (lo.x_m, lo.y_m), lo.radius_m, rho,
+                                       "ccw" if sigmas[0] > 0 else "cw")
+        proven = keeps_turn(free, turning)  # else the first leg is no longer the proven one
     length = sum(p.length for p in paths) + sum(lo.turns_m for lo in loiters) + sum(v.extra_arc_m for v in visits)
     name = {1.0: "ccw", -1.0: "cw"}
     return TourResult(order=tuple(order), directions=tuple(name[s] for s in sigmas), length_m=float(length),

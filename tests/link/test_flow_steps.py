@@ -252,3 +252,19 @@ def test_the_flow_observes_a_jittery_radio_until_its_clock_is_known(seed, rate):
     span = obs.samples[-1].received_s - obs.samples[0].received_s
     assert clock.rate_se <= RATE_SE_TARGET * clock.rate or span >= CLOCK_WINDOW_MAX_S
     assert abs(clock.rate - rate) <= 4.0 * clock.rate_se + 0.02 * rate  # within 4 standard errors
+
+
+@pytest.mark.parametrize("cw", [True, False])
+def test_a_pose_on_a_hold_says_which_way_the_aircraft_turns(cw):
+    track = _circle_samples(200.0, -100.0, 120.0, cw, 300)
+    hold = fit_hold(track)
+    pose = predict_on_hold(hold, measure_state(track[-10:]), 23.0, (0.0, 0.0), 2.0)
+    assert pose.turning == ("cw" if cw else "ccw")
+
+
+def test_a_straight_pose_turns_no_way():
+    from loiterpath.flow.moment import predict_pose
+
+    assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, 0.2, 3.0).turning is None
+    assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, 10.0, 3.0).turning == "cw"
+    assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, -10.0, 3.0).turning == "ccw"

@@ -109,3 +109,19 @@ def test_missing_required_and_help(capsys):
         main(["plan", "--help"])
     assert e.value.code == 0
     assert "example:" in capsys.readouterr().out
+
+
+def test_turning_keeps_the_aircrafts_bank(tmp_path):
+    # a start just inside a 250 m ccw circle, heading east: the free path turns left at once
+    from loiterpath.mission.planner import local_frame
+
+    lat, lon = local_frame(-35.363262, 149.175237).to_geodetic(40.0, 80.0)
+    argv = ["plan", "--from", f"{float(lat):.7f},{float(lon):.7f},100", "--heading", "90", "--turn-radius", "53",
+            "--sensor", "-35.363262,149.175237", "--radius", "250", "--alt", "100", "--direction", "ccw"]
+    assert main(argv + ["-o", str(tmp_path / "free.json")]) == 0
+    assert main(argv + ["--turning", "cw", "-o", str(tmp_path / "kept.json")]) == 0
+    free = Plan.from_json((tmp_path / "free.json").read_text())
+    kept = Plan.from_json((tmp_path / "kept.json").read_text())
+    assert free.path.word[0] == "L" and kept.path.word[0] in "RS"
+    assert run(argv + ["--turning", "right", "-o", str(tmp_path / "x.json")]) == 2
+    assert not (tmp_path / "x.json").exists()

@@ -196,3 +196,29 @@ def test_sliver_arcs_are_dropped_before_encoding():
     assert np.allclose(q.end[:2], p.end[:2], atol=1e-3)
     keep = DubinsPath((0.0, 0.0, 0.0), (Segment("R", rho * 0.2), Segment("L", rho * 3.3)), rho)
     assert _drop_sliver_arcs(keep) is keep
+
+
+def _inside_start_turning_right(**over):
+    """A start 90 m from the sensor heading east (as on a cw hold), where the shortest path to the
+    250 m ccw circle turns left at once."""
+    lat, lon = local_frame(SENSOR[0], SENSOR[1]).to_geodetic(40.0, 80.0)
+    return base_kwargs(start_lat=float(lat), start_lon=float(lon), heading_deg=90.0, radius_m=250.0,
+                       direction="ccw", turn_radius_m=53.0, airspeed_ms=22.0, bank_limit_deg=None, **over)
+
+
+def test_a_plan_for_an_aircraft_in_a_turn_does_not_start_by_reversing_it():
+    free = make_plan(**_inside_start_turning_right())
+    kept = make_plan(**_inside_start_turning_right(turning="cw"))
+    assert free.path.word.startswith("L")
+    assert kept.path.word[0] in "RS" and kept.direction == "ccw"
+    assert kept.expected_length_m > free.expected_length_m
+    assert kept.extra["start_turning"] == "cw"
+    assert any(n.startswith("start: the aircraft turns cw") for n in kept.notes)
+    # turning the way the free path starts changes nothing
+    same = make_plan(**_inside_start_turning_right(turning="ccw"))
+    assert same.path.word == free.path.word and same.expected_length_m == pytest.approx(free.expected_length_m)
+
+
+def test_turning_is_cw_ccw_or_none():
+    with pytest.raises(InputError, match="turning must be"):
+        make_plan(**_inside_start_turning_right(turning="right"))
