@@ -11,6 +11,11 @@ NAV_LOITER_TIME after its time, towards the next waypoint along the tangent (as 
 its exit point follows its timer, not our angle). A leg that starts with a straight needs no
 marker: the straight's end is the target. The last loiter is followed by LOITER_UNLIM (hold) or,
 when returning, by the return leg and a LOITER_UNLIM at the return point.
+
+A 0-turn visit left where it is reached (:func:`touch_and_go`) is no loiter: the legs before and
+after it are one path, the circle a point of it. Commanding a loiter there made the autopilot
+bank onto the circle and back within a second (the legs' arcs there curve the other way) and come
+late to the next arc, which it then flew a whole extra turn of (issue 16: 104 m off a leg).
 """
 
 from __future__ import annotations
@@ -53,6 +58,33 @@ def exit_marker(rows: _Rows, cx: float, cy: float, r: float, nav_r: float, phi: 
     rows.add(ROLE_TOUR_EXIT, MAV_CMD_NAV_WAYPOINT, mx, my, alt, p2=accept)
 
 
+def touch_and_go(lo: dict) -> bool:
+    """Whether the visit ``lo`` (a tour_rows loiter dict) has no turns and leaves where it arrives."""
+    if lo["turns"] != 0 or "arrival" not in lo:
+        return False
+    s = math.remainder(lo["departure"] - lo["arrival"], 2.0 * math.pi)
+    return abs(s) < 1e-6
+
+
+def _join(a: DubinsPath, alt_a: Callable, b: DubinsPath, alt_b: Callable) -> tuple[DubinsPath, Callable]:
+    """``a`` then ``b`` (which starts where ``a`` ends) as one path, arcs of one circle merged, and
+    its altitude along it (m above home at arc length m)."""
+    import numpy as np
+
+    segs = list(a.segments)
+    for sg in b.segments:
+        if segs and segs[-1].kind == sg.kind:
+            segs[-1] = type(sg)(sg.kind, segs[-1].length + sg.length)
+        else:
+            segs.append(sg)
+    la = a.length
+
+    def alt(s):
+        s = np.asarray(s, dtype=float)
+        return np.where(s <= la, alt_a(np.minimum(s, la)), alt_b(np.maximum(s - la, 0.0)))
+    return DubinsPath(a.start, tuple(segs), a.turn_radius, b.direction), alt
+
+
 def tour_rows(legs: Sequence[DubinsPath], loiters: Sequence[dict], *, encoding: str, autopilot: str,
               alt_at: Callable[[int], Callable], arc_commanded_radius_m: Optional[float],
               arc_nav_radius_m: Optional[float], groundspeed_ms: float, sampler=None,
@@ -61,13 +93,18 @@ def tour_rows(legs: Sequence[DubinsPath], loiters: Sequence[dict], *, encoding: 
     sigma, turns, alt, departure, loiter_time_s); a leg past the last loiter is the return leg,
     ending at ``end_hold`` (x, y, commanded, alt). ``alt_at(k)`` is leg k's altitude function."""
     rows = _Rows()
-    for k, path in enumerate(legs):
+    k = 0
+    while k < len(legs):
+        k0, path, alt = k, legs[k], alt_at(k)
+        while k + 1 < len(legs) and k < len(loiters) and touch_and_go(loiters[k]):
+            path, alt = _join(path, alt, legs[k + 1], alt_at(k + 1))
+            k += 1
         if encoding == "arcs":
-            part, _ = arcs_rows(path, alt_at(k), arc_commanded_radius_m=arc_commanded_radius_m,
+            part, _ = arcs_rows(path, alt, arc_commanded_radius_m=arc_commanded_radius_m,
                                 arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot,
                                 lead_m=STRAIGHT_END_LEAD_S * groundspeed_ms)
         else:
-            part, _ = waypoints_rows(sampler(k, path))
+            part, _ = waypoints_rows(sampler(k0, path) if k == k0 else sampler(k0, path, k))
         _extend(rows, part)
         if k >= len(loiters):
             break
@@ -88,6 +125,7 @@ def tour_rows(legs: Sequence[DubinsPath], loiters: Sequence[dict], *, encoding: 
         if not (nxt.segments and nxt.segments[0].kind == "S"):
             exit_marker(rows, lo["x"], lo["y"], lo["r"], lo["nav_r"], lo["departure"], lo["sigma"], lo["alt"],
                         autopilot)
+        k += 1
     if end_hold is not None:
         rows.add(ROLE_HOLD, MAV_CMD_NAV_LOITER_UNLIM, end_hold["x"], end_hold["y"], end_hold["alt"],
                  p3=end_hold["commanded"])

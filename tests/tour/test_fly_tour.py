@@ -90,10 +90,9 @@ def test_cli_fly_sensors_flies_a_tour(tmp_path, capsys):
                  "--quiet"]) == rc
 
 
-@pytest.mark.xfail(reason="known defect (issue 16 note): over these 3 sensors the tour's leg 2 flies 33 m RMS / "
-                          "104 m max off the planned leg on the simulator, with no hand-over involved; from some "
-                          "approaches a first leg or a 0-turn visit is flown as badly", strict=False)
 def test_three_sensor_tour_flies_every_leg_offline():
+    # was 33 m RMS / 104 m max on leg 2: sensor 2's 0-turn visit is left where it is reached, and
+    # its loiter item made the aircraft bank onto the circle and back, then loop the next arc
     from loiterpath.check import Track
     from loiterpath.check.tour import check_tour
     from loiterpath.mission.tour_plan import make_tour_plan
@@ -106,3 +105,21 @@ def test_three_sensor_tour_flies_every_leg_offline():
     v.set_mode(10)
     report = check_tour(tour, Track.from_states(v.run(tour.time_s * 1.2 + 120.0, 0.2), source="sim"))
     assert report.passed, report.summary_text()
+
+
+def test_a_zero_turn_visit_left_where_it_is_reached_is_a_point_of_one_path():
+    from loiterpath.mission.tour_encode import touch_and_go
+    from loiterpath.mission.tour_plan import make_tour_plan
+
+    tour = make_tour_plan(start_lat=HOME[0], start_lon=HOME[1] + 0.0035, start_alt_m=100.0, heading_deg=180.0,
+                          sensors=SENSORS[:3], airspeed_ms=22.0, bank_limit_deg=65.0, home=HOME)
+    k = tour.order.index(1)  # sensor 2: 0 turns
+    assert tour.arrival_rad[k] == pytest.approx(tour.departure_rad[k], abs=1e-9)
+    assert touch_and_go({"turns": 0, "arrival": tour.arrival_rad[k], "departure": tour.departure_rad[k]})
+    s2 = SENSORS[1]
+    at_s2 = [it for it in tour.mission.items if abs(it.lat_deg - s2.lat) < 1e-7 and abs(it.lon_deg - s2.lon) < 1e-7]
+    assert at_s2 == []
+    assert tour.roles.count("target-loiter") == 2
+    # leg 1's last arc and leg 2's first turn round one circle: one arc item for both
+    ends = (tour.legs[k].segments[-1].kind, tour.legs[k + 1].segments[0].kind)
+    assert ends[0] == ends[1]

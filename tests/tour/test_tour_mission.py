@@ -47,10 +47,19 @@ def test_ardupilot_tour_has_one_loiter_per_sensor_in_order():
     assert back.order == t.order and back.mission == t.mission
 
 
+def _loitered(t) -> int:
+    """Visits that get a loiter item: all but 0-turn ones left where they are reached."""
+    from loiterpath.mission.tour_encode import touch_and_go
+
+    return sum(not touch_and_go({"turns": SENSORS[i].turns, "arrival": a, "departure": d})
+               for i, a, d in zip(t.order, t.arrival_rad, t.departure_rad))
+
+
 def test_px4_tour_uses_loiter_time_and_return():
     t = _tour(autopilot="px4", end="return")
     cmds = [it.command for it in t.mission.items]
-    assert cmds.count(MAV_CMD_NAV_LOITER_TIME) == 4
+    assert _loitered(t) == 3  # the 0-turn sensor is passed on the way, as a point of the path
+    assert cmds.count(MAV_CMD_NAV_LOITER_TIME) == _loitered(t)
     assert cmds[-1] == MAV_CMD_NAV_LOITER_UNLIM
     assert len(t.legs) == 5  # the return leg
 
@@ -125,4 +134,4 @@ def test_cli_return_on_px4(tmp_path, capsys):
                "-o", str(out), "-q"])
     assert rc == 0 and capsys.readouterr().out == ""
     m = read_mission(out)
-    assert sum(it.command == MAV_CMD_NAV_LOITER_TIME for it in m.items) == 4
+    assert sum(it.command == MAV_CMD_NAV_LOITER_TIME for it in m.items) == _loitered(_tour(autopilot="px4", end="return"))
