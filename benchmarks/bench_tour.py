@@ -42,7 +42,9 @@ def euclidean_order(loiters, time_limit_s: float) -> list[int]:
 def timing(n: int, seed: int) -> tuple[float, float, float]:
     loiters = field(n, seed)
     t0 = time.process_time()
-    res = plan_tour(START, loiters, RHO)
+    # the optimiser on its model (flyable legs: the lag and the kept turns, cost ~2 ms a leg, are
+    # the same for every order)
+    res = plan_tour(START, loiters, RHO, flyable=False)
     total = time.process_time() - t0
     t1 = time.process_time()
     cost_matrix(START, loiters, RHO, neighbours=10, breakpoints=False)
@@ -51,7 +53,7 @@ def timing(n: int, seed: int) -> tuple[float, float, float]:
 
 def quality(n: int, seed: int):
     loiters = field(n, seed)
-    res = plan_tour(START, loiters, RHO)
+    res = plan_tour(START, loiters, RHO, flyable=False)  # compared with orders on the same model
     cm = cost_matrix(START, loiters, RHO, neighbours=None if n <= 30 else 10, breakpoints=False)
     nn = nearest_neighbour_order(cm, n)
     eu = euclidean_order(loiters, 0.5)
@@ -59,7 +61,7 @@ def quality(n: int, seed: int):
     for name, order in (("nn", nn), ("euclid", eu)):
         out[name] = float(tour_lengths(START, loiters, [order], [_viterbi(cm, order)], RHO)[0])
     if n <= 12:
-        heur = plan_tour(START, loiters, RHO, method="heuristic")
+        heur = plan_tour(START, loiters, RHO, method="heuristic", flyable=False)
         out["heuristic"] = heur.length_m
         out["lower_bound"] = res.lower_bound_m
     return out

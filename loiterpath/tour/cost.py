@@ -12,6 +12,7 @@ matrix. Local frame x east, y north (m), math headings (rad).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
@@ -85,12 +86,39 @@ class Visit:
     extra_arc_m: float
 
 
+#: how far round (rad) beyond its arrival a loiter with turns is left at the earliest when the next
+#: leg starts on a short arc, in the legs flown (:func:`tour_paths`): an autopilot counts the turns only
+#: once it holds the circle, and left 13-32 deg late (simulator, 22 visits arriving on a turn the
+#: other way), which made it loop the next leg's short first arc or fly an extra lap (100-200 m
+#: off). Planned this late, it leaves on time. Only a first arc shorter than :data:`SHORT_ARC_RAD`
+#: needs it: a longer one (or a straight) is joined late, not missed. The order is chosen without it.
+EXIT_LAG_RAD = math.radians(40.0)
+SHORT_ARC_RAD = math.radians(60.0)
+
+
+def _departure(alpha: float, cx: float, cy: float, r: float, sg: float, targets, rho: float, lag: float):
+    """(cost m, departure rad, arc flown on rad, next leg's word) of the best departure at least
+    ``lag`` rad beyond the arrival ``alpha`` towards one of ``targets`` (x, y, r, sigma)."""
+    best = None
+    for tx, ty, tr, ts in targets:
+        legs = legs_after_arrival(alpha + sg * lag, cx, cy, r, sg, tx, ty, tr, ts, rho)
+        s = float(np.mod(sg * (legs.departure[0] - alpha - sg * lag), TWO_PI))
+        s = lag + (0.0 if s > TWO_PI - 1e-9 else s)
+        cost = r * s + legs.length[0]
+        if best is None or cost < best[0]:
+            best = (cost, float(legs.departure[0]), s, str(legs.word[0]))
+    return best
+
+
 def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: float,
-               end: Optional[ReturnTo] = None, turning: Optional[str] = None):
+               end: Optional[ReturnTo] = None, turning: Optional[str] = None, flyable: bool = True):
     """The legs of one tour as :class:`~loiterpath.dubins.DubinsPath` (leg 0 from the start, then
     one per loiter after the first, then the return leg if ``end``) and its :class:`Visit` list.
     ``turning`` "cw"/"ccw": the aircraft turns that way at the start, and leg 0 keeps that turn
-    (:func:`~loiterpath.dubins.shortest_path_with_turn`)."""
+    (:func:`~loiterpath.dubins.shortest_path_with_turn`); so does every leg that leaves a loiter
+    (the loiter's turn): a reversal into a leg's first arc looped it (simulator, a 49 deg arc after
+    a loiter). A loiter with turns is left at least :data:`EXIT_LAG_RAD` beyond its arrival.
+    ``flyable`` False drops those two (leg 0's ``turning`` stays): the tour of :func:`tour_lengths`."""
     from ..dubins import shortest_path_to_circle, shortest_path_with_turn
 
     cx, cy, r, _ = _arrays(loiters)
@@ -101,9 +129,10 @@ def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: f
     paths = []
     visits = []
     pose = tuple(float(v) for v in start)
+    turn = turning
     for k, (i, sg) in enumerate(zip(order, sigmas)):
-        if k == 0 and turning is not None:
-            p = shortest_path_with_turn(pose, (cx[i], cy[i]), r[i], rho, name[sg], turning)
+        if turn is not None:
+            p = shortest_path_with_turn(pose, (cx[i], cy[i]), r[i], rho, name[sg], turn)
         else:
             p = shortest_path_to_circle(pose, (cx[i], cy[i]), r[i], rho, name[sg])
         paths.append(p)
@@ -118,20 +147,26 @@ def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: f
             targets = []
         phi = alpha
         if targets:
-            best = None
-            for tx, ty, tr, ts in targets:
-                legs = legs_after_arrival(alpha, cx[i], cy[i], r[i], sg, tx, ty, tr, ts, rho)
-                s = float(np.mod(sg * (legs.departure[0] - alpha), TWO_PI))
-                s = 0.0 if s > TWO_PI - 1e-9 else s
-                cost = r[i] * s + legs.length[0]
-                if best is None or cost < best[0]:
-                    best = (cost, float(legs.departure[0]), s)
-            _, phi, s = best
+            _, phi, s, _ = _departure(alpha, cx[i], cy[i], r[i], sg, targets, rho, 0.0)
+            if flyable and loiters[i].turns > 0 and k + 1 < len(order):
+                j = order[k + 1]
+                nxt = shortest_path_with_turn(tuple(float(v) for v in tangent_poses(cx[i], cy[i], r[i], phi, sg)),
+                                              (cx[j], cy[j]), r[j], rho, name[sigmas[k + 1]], name[sg])
+                first = nxt.segments[0] if nxt.segments else None
+                if first is not None and first.kind != "S" and first.length / rho < SHORT_ARC_RAD:
+                    # a short first arc, which a late exit would miss: leave late enough to be on time
+                    _, phi, s, _ = _departure(alpha, cx[i], cy[i], r[i], sg, targets, rho, EXIT_LAG_RAD)
         else:
             s = 0.0
         visits.append(Visit(index=i, direction=name[sg], arrival_rad=alpha, departure_rad=phi,
                             extra_arc_m=float(r[i] * s)))
+        # on the circle the aircraft banks the loiter's way; through a 0-turn visit the legs are one
+        # path, whose reversals the encoding handles as any path's (keeping the last arc's turn
+        # there cost up to a whole extra turn)
+        turn = name[sg] if flyable and (s > 0.0 or loiters[i].turns > 0) else None
         pose = tuple(float(v) for v in tangent_poses(cx[i], cy[i], r[i], phi, sg))
     if end is not None and order:
-        paths.append(shortest_path_to_circle(pose, (end.x_m, end.y_m), end.radius_m, rho, "either"))
+        back = (shortest_path_to_circle if turn is None else
+                lambda *a: shortest_path_with_turn(*a, turn))(pose, (end.x_m, end.y_m), end.radius_m, rho, "either")
+        paths.append(back)
     return tuple(paths), tuple(visits)

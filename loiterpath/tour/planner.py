@@ -61,13 +61,15 @@ def _centre_order(start, loiters, end, time_limit_s: float) -> list[int]:
 
 def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: float, *,
               end: Optional[ReturnTo] = None, method: str = "auto", time_limit_s: Optional[float] = None,
-              neighbours: int = NEIGHBOURS, turning: Optional[str] = None) -> TourResult:
+              neighbours: int = NEIGHBOURS, turning: Optional[str] = None, flyable: bool = True) -> TourResult:
     """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
     ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
     "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
     the heuristic's budget from the start of planning (None: :func:`default_budget_s`). ``turning``
     "cw"/"ccw": the aircraft turns that way at the start; the order is chosen as if it did not,
-    then the first leg keeps the turn (:func:`.cost.tour_paths`; ``proven`` then False)."""
+    then the first leg keeps the turn (:func:`.cost.tour_paths`; ``proven`` then False). The order is
+    optimal (``proven``) for the model of :func:`.cost.tour_lengths`; the legs returned are flown as
+    an autopilot can fly them (``flyable``, see :func:`.cost.tour_paths`), which ``length_m`` counts."""
     t0 = time.perf_counter()
     loiters = list(loiters)
     if not loiters:
@@ -124,7 +126,7 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
             cost, order, sigmas = improve(start, loiters, order, sigmas, rho, cm, end, neighbours=near,
                                           time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
         proven = False
-    paths, visits = tour_paths(start, loiters, order, sigmas, rho, end, turning)
+    paths, visits = tour_paths(start, loiters, order, sigmas, rho, end, turning, flyable)
     if turning is not None and proven:
         from ..dubins import shortest_path_to_circle
         from ..dubins.with_turn import keeps_turn

@@ -73,7 +73,7 @@ def test_exact_search_equals_brute_force_on_the_true_cost(seed, n, ret):
 def test_tour_paths_chain_and_add_up():
     loiters = field(7, 6, ("cw", "ccw", "either"))
     end = ReturnTo(0.0, 0.0, 90.0)
-    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO, end=end)
+    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO, end=end, flyable=False)
     assert res.proven and res.method == "exact"
     assert sorted(res.order) == list(range(6))
     assert res.lower_bound_m <= res.length_m
@@ -134,3 +134,28 @@ def test_incremental_evaluation_equals_flying_the_whole_tour():
     for o, s in zip(O[pick], S[pick]):  # every candidate is a tour with allowed circulations
         assert sorted(o) == list(range(25))
         assert all(sg in loiters[i].sigmas for i, sg in zip(o, s))
+
+
+def test_flyable_legs_leave_loiters_late_and_keep_their_turn():
+    from loiterpath.dubins.with_turn import keeps_turn
+    from loiterpath.tour.cost import EXIT_LAG_RAD, SHORT_ARC_RAD
+
+    loiters = field(7, 6, ("cw", "ccw", "either"))
+    model = plan_tour((0.0, 0.0, 0.0), loiters, RHO, flyable=False)
+    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO)
+    assert res.order == model.order and res.length_m >= model.length_m
+    lagged = 0
+    for k, v in enumerate(res.visits[:-1]):
+        assert keeps_turn(res.paths[k + 1], v.direction) or loiters[v.index].turns == 0
+        if loiters[v.index].turns == 0 or loiters[v.index].radius_m < RHO:
+            continue
+        sg = 1.0 if v.direction == "ccw" else -1.0
+        left = math.remainder(sg * (v.departure_rad - v.arrival_rad), 2 * math.pi)
+        if abs(left) < 1e-9:  # left at once (r >= rho): only into a straight or a long arc
+            first = res.paths[k + 1].segments[0]
+            assert first.kind == "S" or first.length / RHO >= SHORT_ARC_RAD
+            continue
+        lagged += 1
+        assert left == pytest.approx(EXIT_LAG_RAD, abs=1e-9)
+        assert v.extra_arc_m == pytest.approx(loiters[v.index].radius_m * EXIT_LAG_RAD)
+    assert lagged >= 1
