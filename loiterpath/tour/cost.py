@@ -91,9 +91,10 @@ class Visit:
 #: once it holds the circle, and left 13-32 deg late (simulator, 22 visits arriving on a turn the
 #: other way), which made it loop the next leg's short first arc or fly an extra lap (100-200 m
 #: off). Planned this late, it leaves on time. Only a first arc shorter than :data:`SHORT_ARC_RAD`
-#: needs it: a longer one (or a straight) is joined late, not missed. The order is chosen without it.
+#: needs it (a 62 deg arc after a 31 deg late exit was still missed): a longer one, or a straight,
+#: is joined late, not missed. The order is chosen without it.
 EXIT_LAG_RAD = math.radians(40.0)
-SHORT_ARC_RAD = math.radians(60.0)
+SHORT_ARC_RAD = math.radians(90.0)
 
 
 def _departure(alpha: float, cx: float, cy: float, r: float, sg: float, targets, rho: float, lag: float):
