@@ -36,6 +36,13 @@ def _assert_flown(sc: Scenario, res) -> None:
         assert d0 > 3 * R, f"start {d0:.0f} m is not well outside the {R:.0f} m circle"
     if sc.turn_radius_m is not None:
         assert plan.turn_radius_m >= sc.turn_radius_m - 0.5
+    if sc.hold_radius_m is not None:
+        # planned for the hold's bank: no reversal at the start (it flew 8-11 m RMS off the plan
+        # here, and failed CI at 10.6 m on inside-ccw; ArduPlane looped the first arc)
+        from loiterpath.dubins.with_turn import keeps_turn
+
+        held = "cw" if sc.hold_radius_m > 0 else "ccw"
+        assert plan.extra["start_turning"] == held and keeps_turn(plan.path, held), plan.path.word
     if not rep.passed and plan.path.word in CC_WORDS:
         # Known defect (see the report of this change): a turn-reversal (CC) path, which near
         # starts sometimes get depending on where the aircraft is on its holding circle when the
