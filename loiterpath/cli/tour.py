@@ -90,7 +90,11 @@ def run(args) -> int:
     if not args.quiet:
         print(f"tour of {len(tour.order)} sensors: {tour.length_m:,.0f} m, about {tour.time_s:.0f} s at "
               f"{tour.airspeed_ms:.1f} m/s, turn radius {tour.turn_radius_m:.1f} m ({tour.method}"
-              f"{', proven optimum' if tour.proven else ''})")
+              f"{', proven optimum order' if tour.proven else ''})")
+        model = tour.extra.get("model_length_m")
+        if model is not None and tour.length_m - model > 0.5:
+            print(f"legs as the autopilot flies them: +{tour.length_m - model:,.0f} m over the model's "
+                  f"{model:,.0f} m (loiters left late before short arcs, no bank reversals out of them)")
         print("order: " + " ".join(f"{i + 1}{'+' if d == 'ccw' else '-'}" for i, d in zip(tour.order, tour.directions))
               + "   (sensor number, + ccw, - cw)")
         print(f"mission: {len(tour.mission.items)} items, {tour.autopilot}, {tour.encoding} encoding")

@@ -226,6 +226,7 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
         autopilot=autopilot, mission=mission, roles=roles, length_m=res.length_m, time_s=res.length_m / tas,
         method=res.method, proven=res.proven, home=tuple(home) if home is not None else None, notes=tuple(notes),
         extra={"lower_bound_m": res.lower_bound_m, "plan_time_s": res.plan_time_s,
+               "model_length_m": res.model_length_m,
                "arc_commanded_radius_m": base.extra["arc_commanded_radius_m"],
                "arc_nav_radius_m": base.extra["arc_nav_radius_m"], "nav_radius_m": navs,
                "loiter_model": base.extra["loiter_model"], "start_local": list(start)})

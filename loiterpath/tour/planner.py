@@ -29,7 +29,8 @@ class TourResult:
     """A planned tour: ``order`` (loiter indices), ``directions`` ("cw"/"ccw" each), ``length_m``
     (true cost: legs + turns + extra arcs), ``paths`` (legs as DubinsPath, the first from the
     start, the last to the return circle if any), ``visits``, ``lower_bound_m`` (the matrix optimum
-    where computed, else None), ``method`` and ``proven`` (the order is the true optimum)."""
+    where computed, else None), ``method`` and ``proven`` (the order is the true optimum);
+    ``model_length_m`` the same order on the optimiser's model (legs not made flyable)."""
 
     order: tuple[int, ...]
     directions: tuple[str, ...]
@@ -40,6 +41,7 @@ class TourResult:
     proven: bool
     lower_bound_m: Optional[float] = None
     plan_time_s: float = 0.0
+    model_length_m: Optional[float] = None  # the order's length on the model (flyable=False)
 
 
 def default_budget_s(n: int) -> float:
@@ -137,6 +139,7 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
         proven = keeps_turn(free, turning)  # else the first leg is no longer the proven one
     length = sum(p.length for p in paths) + sum(lo.turns_m for lo in loiters) + sum(v.extra_arc_m for v in visits)
     name = {1.0: "ccw", -1.0: "cw"}
+    model = float(tour_lengths(start, loiters, [order], [sigmas], rho, end)[0]) if flyable else float(length)
     return TourResult(order=tuple(order), directions=tuple(name[s] for s in sigmas), length_m=float(length),
                       paths=paths, visits=visits, method=method, proven=bool(proven), lower_bound_m=lower,
-                      plan_time_s=time.perf_counter() - t0)
+                      plan_time_s=time.perf_counter() - t0, model_length_m=model)
