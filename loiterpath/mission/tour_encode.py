@@ -25,7 +25,8 @@ from typing import Callable, Optional, Sequence
 
 from ..dubins.path import DubinsPath
 from .encode import (
-    EXIT_LEAD_DEG, EXIT_MARKER_MARGIN_M, EXIT_TARGET_DISTANCE_M, ROLE_EXIT, ROLE_HOLD, ROLE_TARGET,
+    EXIT_LEAD_DEG, EXIT_MARKER_MARGIN_M, EXIT_TARGET_DISTANCE_M, MIN_LOITER_SWEEP_DEG, ROLE_EXIT, ROLE_HOLD,
+    ROLE_TARGET,
     STRAIGHT_END_LEAD_S, _Rows, arcs_rows, home_item, waypoints_rows,
 )
 from .items import (
@@ -66,6 +67,24 @@ def touch_and_go(lo: dict) -> bool:
     return abs(s) < 1e-6
 
 
+def _clean(path: DubinsPath) -> DubinsPath:
+    """``path`` without arcs too short to be a loiter (``encode.MIN_LOITER_SWEEP_DEG``), neighbours
+    of one kind merged: an R of 0.3 deg between an L and a straight made the L's exit aim at an exit
+    marker instead of the straight's end (25 m RMS on a tour leg)."""
+    lim = math.radians(MIN_LOITER_SWEEP_DEG) * path.turn_radius
+    segs: list = []
+    for sg in path.segments:
+        if sg.kind != "S" and sg.length < lim:
+            continue
+        if segs and segs[-1].kind == sg.kind:
+            segs[-1] = type(sg)(sg.kind, segs[-1].length + sg.length)
+        else:
+            segs.append(sg)
+    if len(segs) == len(path.segments):
+        return path
+    return DubinsPath(path.start, tuple(segs), path.turn_radius, path.direction)
+
+
 def _join(a: DubinsPath, alt_a: Callable, b: DubinsPath, alt_b: Callable) -> tuple[DubinsPath, Callable]:
     """``a`` then ``b`` (which starts where ``a`` ends) as one path, arcs of one circle merged, and
     its altitude along it (m above home at arc length m)."""
@@ -99,6 +118,7 @@ def tour_rows(legs: Sequence[DubinsPath], loiters: Sequence[dict], *, encoding: 
         while k + 1 < len(legs) and k < len(loiters) and touch_and_go(loiters[k]):
             path, alt = _join(path, alt, legs[k + 1], alt_at(k + 1))
             k += 1
+        path = _clean(path)
         if encoding == "arcs":
             part, _ = arcs_rows(path, alt, arc_commanded_radius_m=arc_commanded_radius_m,
                                 arc_nav_radius_m=arc_nav_radius_m, autopilot=autopilot,
@@ -121,7 +141,7 @@ def tour_rows(legs: Sequence[DubinsPath], loiters: Sequence[dict], *, encoding: 
         if not leaving:
             rows.add(ROLE_HOLD, MAV_CMD_NAV_LOITER_UNLIM, lo["x"], lo["y"], lo["alt"], p3=signed)
             break
-        nxt = legs[k + 1]
+        nxt = _clean(legs[k + 1])
         if not (nxt.segments and nxt.segments[0].kind == "S"):
             exit_marker(rows, lo["x"], lo["y"], lo["r"], lo["nav_r"], lo["departure"], lo["sigma"], lo["alt"],
                         autopilot)

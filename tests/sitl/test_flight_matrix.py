@@ -4,11 +4,13 @@ The whole matrix (every arrival scenario, calm and 5/8 m/s winds from two direct
 ``benchmarks/bench_arrival.py --arduplane``; CI flies a small subset: two straight starts whose last
 arc reverses the bank into the circle (the case ``encode.FINAL_REVERSAL_LEAD_DEG`` fixed: 5.5 s
 late and 15 m off before), one calm with the naive single ``NAV_LOITER_TURNS`` flown from the
-plan's own start pose (LSR into ccw), one in a 5 m/s crosswind (RSL into cw). Targets (issue 13): captured in the planned direction; transit
+plan's own start pose (LSR into ccw), one in a 5 m/s crosswind (RSL into cw); and two hold starts
+(a ccw hold near the circle, calm; a cw hold inside it in 5 m/s), whose plans keep the hold's
+bank. Targets (issue 13): captured in the planned direction; transit
 cross-track RMS <= 5 m and max <= 15 m; flown radius within 2 % of the asked; captured no later
 than 3 s after the plan's capture time; no later after the optimum than the naive mission is after
 its own. Skipped, saying why, without ARDUPLANE. Wall time at speed-up 4 on the shared 2-core box:
-about 4 min (with the naive flight) and 2 min.
+about 4 min (with the naive flight) and 2 min each for the others.
 """
 
 from __future__ import annotations
@@ -23,7 +25,10 @@ pytestmark = [pytest.mark.sitl, pytest.mark.slow]
 
 SPEEDUP = float(os.environ.get("LOITERPATH_MATRIX_SPEEDUP", "4"))
 #: (scenario name, SIM_WIND_SPD m/s, SIM_WIND_DIR deg it comes from, fly the naive mission too)
-CASES = [("outside-ccw", 0.0, 0.0, True), ("outside-cw", 5.0, 270.0, False)]
+CASES = [("outside-ccw", 0.0, 0.0, True), ("outside-cw", 5.0, 270.0, False),
+         # hold starts that reversed the bank at the start and looped the first arc (15-18 s late,
+         # 40-110 m off) until the plan kept the hold's turn
+         ("near-ccw-hold-ccw", 0.0, 0.0, False), ("inside-either", 5.0, 270.0, False)]
 
 
 def _scenario(name):
