@@ -43,11 +43,12 @@ def test_fly_tour_from_a_hold_on_the_simulator(tmp_path):
     finally:
         handle.stop()
     assert res.upload.verified and res.completed
-    assert res.tour.proven and len(res.tour.order) == len(SENSORS)
+    assert len(res.tour.order) == len(SENSORS)
+    assert res.tour.extra["model_length_m"] <= res.tour.length_m  # the flyable legs cost a little more
     assert res.start_error is not None and res.start_error.distance_m <= 15.0  # 5 m: bench_handover.py
-    # the tour's own flight quality varies with the approach (issue 16 note; the xfail test below):
-    # the checker ran on every visit of the tour as uploaded
+    # every visit and leg within the checker's limits (legs made flyable: docs/tour.md 5b)
     assert res.report is not None and len(res.report.visits) == len(res.tour.order)
+    assert res.report.passed, res.report.summary_text()
     assert res.track_path.exists()
 
 
@@ -66,7 +67,6 @@ def test_cli_fly_sensors_flies_a_tour(tmp_path, capsys):
     csv = tmp_path / "sensors.csv"
     csv.write_text("lat,lon,radius_m,turns,direction\n" + "".join(
         f"{s.lat:.7f},{s.lon:.7f},{s.radius_m:g},1,{s.direction}\n" for s in (SENSORS[0], SENSORS[3])))
-    # one turn each: a 0-turn visit is flown wrongly from some approaches (issue 16 note)
     handle = sim.start_simulator(home=HOME, speedup=20.0, airborne=(HOME[0], HOME[1], 100.0, 90.0))
     try:
         with handle.lock:
@@ -78,9 +78,8 @@ def test_cli_fly_sensors_flies_a_tour(tmp_path, capsys):
     finally:
         handle.stop()
     out = capsys.readouterr().out
-    # the hand-over and the command's outputs; the flight's own verdict depends on the tour's first leg,
-    # which is sometimes flown far off (issue 16 note, test below): check agrees with fly's verdict
-    assert rc in (0, 1), out
+    # the hand-over, the command's outputs and the flight's verdict; check agrees with fly's
+    assert rc == 0, out
     assert "tour: 2 sensors" in out and "tour completed" in out and "upload verified" in out
     start = float(out.split("start: ")[1].split(" m")[0])
     assert start <= 15.0, out
