@@ -25,20 +25,32 @@ SENSORS = [Sensor(*_ll(900.0, 700.0), 150.0, 1, "either", 100.0),
            Sensor(*_ll(-300.0, 900.0), 150.0, 0, "ccw", 100.0)]
 
 
+def _settle(handle, link, vehicle_s: float) -> None:
+    """Read the link until ``vehicle_s`` of vehicle time have passed: settled on the hold. Counted in
+    vehicle time: on a loaded machine 2 s of wall time were not 40 s at speed-up 20, the aircraft was
+    still converging onto the hold, the flow predicted along a circle it did not fly (140 m start)."""
+    with handle.lock:
+        t_end = handle.vehicle.time_s + vehicle_s
+    while True:
+        link.recv(0.05)
+        with handle.lock:
+            if handle.vehicle.time_s >= t_end:
+                return
+
+
 def test_fly_tour_from_a_hold_on_the_simulator(tmp_path):
     from loiterpath import sim
     from loiterpath.fly_tour import fly_tour
     from loiterpath.link import connect
 
-    handle = sim.start_simulator(home=HOME, speedup=20.0, airborne=(HOME[0], HOME[1], 100.0, 90.0))
+    # speed-up 8, as the e2e flights: at 20 a 65 ms stall of a loaded CI worker is 30 m of start
+    handle = sim.start_simulator(home=HOME, speedup=8.0, airborne=(HOME[0], HOME[1], 100.0, 90.0))
     try:
         with handle.lock:
             handle.vehicle.set_guided_target(HOME[0], HOME[1] + 0.002, 100.0, 120.0)
             handle.vehicle.set_mode(15)
         with connect(handle.connection_string, timeout_s=5) as link:
-            t_end = time.monotonic() + 2.0  # 40 s of vehicle time: settled on the hold
-            while time.monotonic() < t_end:
-                link.recv(0.05)
+            _settle(handle, link, 40.0)
             res = fly_tour(link, sensors=SENSORS, record_tlog=tmp_path / "tour.tlog")
     finally:
         handle.stop()
@@ -67,12 +79,17 @@ def test_cli_fly_sensors_flies_a_tour(tmp_path, capsys):
     csv = tmp_path / "sensors.csv"
     csv.write_text("lat,lon,radius_m,turns,direction\n" + "".join(
         f"{s.lat:.7f},{s.lon:.7f},{s.radius_m:g},1,{s.direction}\n" for s in (SENSORS[0], SENSORS[3])))
-    handle = sim.start_simulator(home=HOME, speedup=20.0, airborne=(HOME[0], HOME[1], 100.0, 90.0))
+    handle = sim.start_simulator(home=HOME, speedup=8.0, airborne=(HOME[0], HOME[1], 100.0, 90.0))
     try:
         with handle.lock:
             handle.vehicle.set_guided_target(HOME[0], HOME[1] + 0.002, 100.0, 120.0)
             handle.vehicle.set_mode(15)
-        time.sleep(2.0)
+            t_end = handle.vehicle.time_s + 40.0
+        while True:  # settled on the hold, counted in vehicle time (see _settle)
+            time.sleep(0.1)
+            with handle.lock:
+                if handle.vehicle.time_s >= t_end:
+                    break
         rc = main(["fly", "--connect", handle.connection_string, "--sensors", str(csv), "--out", str(tmp_path / "o"),
                    "--quiet"])
     finally:
