@@ -233,7 +233,7 @@ class _ArduPlane:
         upload(self.link, takeoff_mission(HOME, *self.hold))
         set_current(self.link, 1)
         set_mode(self.link, "AUTO")
-        arm_with_retry(self.link, timeout_s=120.0)
+        arm_with_retry(self.link, timeout_s=120.0, mode="AUTO")
         if self.wind[0] > 0:
             set_param(self.link, "SIM_WIND_DIR", self.wind[1])
             set_param(self.link, "SIM_WIND_SPD", self.wind[0])

@@ -142,10 +142,13 @@ def takeoff_mission(home: Sequence[float], hold_lat: float, hold_lon: float, *, 
     return Mission(items, autopilot="ardupilot")
 
 
-def arm_with_retry(link, *, timeout_s: float = 90.0, interval_s: float = 2.0) -> int:
+def arm_with_retry(link, *, timeout_s: float = 90.0, interval_s: float = 2.0, mode: Optional[str] = None) -> int:
     """Arm, retrying every ``interval_s`` (wall) while the vehicle refuses (pre-arm checks), for at
-    most ``timeout_s``. Returns the number of attempts; raises the last refusal when time runs out."""
-    from .link import ArmingRefused, Timeout, arm
+    most ``timeout_s``; then, with ``mode``, make sure the vehicle is in it. Why: ArduPlane takes the
+    RC switch's mode (MANUAL in SITL) when its RC input comes up, which at speed-up 2 came after a
+    mode set right after boot: armed in MANUAL, it never took off. Returns the number of attempts;
+    raises the last refusal when time runs out."""
+    from .link import ArmingRefused, Timeout, arm, set_mode
 
     deadline = time.monotonic() + timeout_s
     attempts = 0
@@ -153,6 +156,8 @@ def arm_with_retry(link, *, timeout_s: float = 90.0, interval_s: float = 2.0) ->
         attempts += 1
         try:
             arm(link)
+            if mode is not None:
+                set_mode(link, mode)
             return attempts
         except (ArmingRefused, Timeout) as exc:
             if time.monotonic() + interval_s > deadline:
@@ -347,7 +352,7 @@ def run_demo(out_dir: str | Path = "loiterpath-demo", *, arduplane: Optional[str
                 upload(link, mission)
                 set_current(link, 1)
                 set_mode(link, "AUTO")
-                arm_with_retry(link, timeout_s=90.0 if sitl is not None else 10.0)
+                arm_with_retry(link, timeout_s=90.0 if sitl is not None else 10.0, mode="AUTO")
                 t_takeoff = _vehicle_time(link)
                 kw = dict(fly_options or {})
                 kw.setdefault("state_window_s", min(1.0, max(0.3, 10.0 / speedup)))

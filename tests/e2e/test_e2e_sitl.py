@@ -23,7 +23,7 @@ def test_takeoff_hold_route_and_check_on_arduplane(arduplane_sitl, tmp_path):
         assert upload(link, mission).verified
         set_current(link, 1)
         set_mode(link, "AUTO")
-        arm_with_retry(link, timeout_s=120.0)
+        arm_with_retry(link, timeout_s=120.0, mode="AUTO")
         wait_holding(link, hold[0], hold[1], len(mission.items) - 1, timeout_wall_s=900.0 / speedup + 60.0)
         res = fly_to_sensor(link, sensor_lat=sensor[0], sensor_lon=sensor[1], radius_m=150.0, loiter_alt_m=100.0,
                             direction="cw", turns=1, record_tlog=tmp_path / "track.tlog")

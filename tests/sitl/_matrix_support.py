@@ -221,7 +221,7 @@ class ArduPlaneMatrix:
         self._upload(mission)
         set_current(self.link, 1)
         set_mode(self.link, "AUTO")
-        arm_with_retry(self.link, timeout_s=120.0)
+        arm_with_retry(self.link, timeout_s=120.0, mode="AUTO")
         for attempt in range(3):
             try:
                 self._wait(lambda s: s.alt_rel_m > 30.0, 120.0, "take off")
@@ -233,7 +233,7 @@ class ArduPlaneMatrix:
                 self._upload(mission)
                 set_current(self.link, 1)
                 set_mode(self.link, "AUTO")
-                arm_with_retry(self.link, timeout_s=60.0)
+                arm_with_retry(self.link, timeout_s=60.0, mode="AUTO")
         self._wait(lambda s: s.alt_rel_m > e.ALT_M - 15.0, 300.0, "climb")
         if self.wind_spd > 0:  # once airborne: SITL ramps it in
             self.set_param("SIM_WIND_DIR", self.wind_from)

@@ -79,3 +79,26 @@ def test_model_file_beside_a_lone_binary_is_used(arduplane_binary, tmp_path):
     sitl = ArduPlaneSITL(binary=lone)
     assert sitl.defaults_files[0] == (lone.parent / "plane.parm").resolve()
     assert len(sitl.defaults_files) == 2  # the model's, then loiterpath's (which wins)
+
+
+def test_auto_set_right_after_boot_takes_off_at_speedup_2(arduplane_binary):
+    """At speed-up 2, AUTO set right after boot was replaced by MANUAL (the RC switch's mode) when
+    the RC input came up, and the aircraft armed in MANUAL never took off (bench_handover's staging
+    timed out). ``arm_with_retry(mode="AUTO")`` enters AUTO once armed: it climbs."""
+    from loiterpath.demo import arm_with_retry, takeoff_mission
+    from loiterpath.link import connect, request_telemetry, set_current, set_mode, upload
+    from loiterpath.link.telemetry import wait_sample
+
+    with ArduPlaneSITL(binary=arduplane_binary, instance=free_instance(), speedup=2) as sitl:
+        with connect(sitl.connection_string, timeout_s=30.0) as link:
+            request_telemetry(link, 4.0)
+            assert upload(link, takeoff_mission(HOME, HOME[0] + 0.004, HOME[1] + 0.004)).verified
+            set_current(link, 1)
+            set_mode(link, "AUTO")
+            arm_with_retry(link, timeout_s=120.0, mode="AUTO")
+            t0 = wait_sample(link, timeout_s=5.0).time_s
+            alt = 0.0
+            while alt < 10.0:
+                s = wait_sample(link, timeout_s=5.0)
+                alt = s.alt_rel_m
+                assert s.time_s - t0 < 60.0, f"still at {alt:.1f} m after 60 s of vehicle time (mode {link.custom_mode})"

@@ -90,7 +90,7 @@ def test_tour_flown_on_arduplane(arduplane_sitl, tmp_path):
         assert upload(link, mission).verified
         set_current(link, 1)
         set_mode(link, "AUTO")
-        arm_with_retry(link, timeout_s=120.0)
+        arm_with_retry(link, timeout_s=120.0, mode="AUTO")
         log = record_live(link, flight_s / speedup + 10.0, download_mission=False,
                           tlog_path=tmp_path / "tour.tlog")
     report = check_tour(tour, log.track)
