@@ -176,6 +176,16 @@ def _centre_differences(start, goal, rho: float):
     return vll, vrr, vlr, vrl, th0, th1
 
 
+def centre_differences_v(x0, y0, th0, x1, y1, th1, rho):
+    """:func:`_centre_differences` on arrays (numpy broadcasting): (LL, RR, LR, RL) pairs."""
+    ex = (x1 - x0) / rho
+    ey = (y1 - y0) / rho
+    c0, s0 = np.cos(th0), np.sin(th0)
+    c1, s1 = np.cos(th1), np.sin(th1)
+    return ((ex - s1 + s0, ey + c1 - c0), (ex + s1 - s0, ey - c1 + c0),
+            (ex + s1 + s0, ey - c1 - c0), (ex - s1 - s0, ey + c1 + c0))
+
+
 def shortest_path(start, goal, turn_radius) -> DubinsPath:
     """Shortest Dubins path from pose ``start`` to pose ``goal``.
 
@@ -407,14 +417,7 @@ def c2c_lengths(start, goal, turn_radius) -> tuple[np.ndarray, np.ndarray, np.nd
     if np.any(rho <= 0.0):
         raise ValueError("turn_radius must be > 0")
     th0, th1 = s[:, 2], g[:, 2]
-    ex = (g[:, 0] - s[:, 0]) / rho
-    ey = (g[:, 1] - s[:, 1]) / rho
-    c0, s0 = np.cos(th0), np.sin(th0)
-    c1, s1 = np.cos(th1), np.sin(th1)
-    vll = (ex - s1 + s0, ey + c1 - c0)
-    vrr = (ex + s1 - s0, ey - c1 + c0)
-    vlr = (ex + s1 + s0, ey - c1 - c0)
-    vrl = (ex - s1 - s0, ey + c1 + c0)
+    vll, vrr, vlr, vrl = centre_differences_v(s[:, 0], s[:, 1], th0, g[:, 0], g[:, 1], th1, rho)
     mag = np.maximum(np.abs(s[:, :2]).max(axis=1), np.abs(g[:, :2]).max(axis=1)) / rho
     snap = np.maximum(_SNAP, 16.0 * _EPS * mag)
     dom = np.maximum(_DOMAIN, 16.0 * _EPS * mag)

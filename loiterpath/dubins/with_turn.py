@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from . import _inputs
-from .c2c import _SNAP, _words_scalar, _words_vector, _centre_differences
+from .c2c import _SNAP, _centre_differences, _words_scalar, _words_vector, centre_differences_v
 from .circle import shortest_path_to_circle
 from .path import DubinsPath, Segment
 
@@ -44,13 +44,7 @@ def _grid_lengths(x0, y0, th0, cx, cy, r, rho, sg, rows, snap):
     """(GRID,) arrival angles and the shortest allowed length (units of rho) at each."""
     phi = np.linspace(0.0, 2.0 * math.pi, GRID, endpoint=False)
     gx, gy, gth = _goal(phi, cx, cy, r, sg)
-    ex, ey = (gx - x0) / rho, (gy - y0) / rho
-    c0, s0 = math.cos(th0), math.sin(th0)
-    c1, s1 = np.cos(gth), np.sin(gth)
-    vll = (ex - s1 + s0, ey + c1 - c0)
-    vrr = (ex + s1 - s0, ey - c1 + c0)
-    vlr = (ex + s1 + s0, ey - c1 - c0)
-    vrl = (ex - s1 - s0, ey + c1 + c0)
+    vll, vrr, vlr, vrl = centre_differences_v(x0, y0, th0, gx, gy, gth, rho)
     totals, segs = _words_vector(vll, vrr, vlr, vrl, np.full_like(phi, th0), gth, segments=True, snap=snap)
     mixed = np.where(segs[rows[1], 1] >= REVERSAL_STRAIGHT_RHO, totals[rows[1]], np.inf)
     return phi, np.minimum(totals[rows[0]], mixed)
