@@ -98,7 +98,7 @@ SHORT_ARC_RAD = math.radians(90.0)
 
 
 def _departure(alpha: float, cx: float, cy: float, r: float, sg: float, targets, rho: float, lag: float):
-    """(cost m, departure rad, arc flown on rad, next leg's word) of the best departure at least
+    """(cost m, departure rad, arc flown on rad, next leg's free word) of the best departure at least
     ``lag`` rad beyond the arrival ``alpha`` towards one of ``targets`` (x, y, r, sigma)."""
     best = None
     for tx, ty, tr, ts in targets:
@@ -118,8 +118,8 @@ def tour_paths(start, loiters: Sequence[Loiter], order, sigmas, turn_radius_m: f
     ``turning`` "cw"/"ccw": the aircraft turns that way at the start, and leg 0 keeps that turn
     (:func:`~loiterpath.dubins.shortest_path_with_turn`); so does every leg that leaves a loiter
     (the loiter's turn): a reversal into a leg's first arc looped it (simulator, a 49 deg arc after
-    a loiter). A loiter with turns is left at least :data:`EXIT_LAG_RAD` beyond its arrival.
-    ``flyable`` False drops those two (leg 0's ``turning`` stays): the tour of :func:`tour_lengths`."""
+    a loiter). A loiter with turns whose next leg starts on an arc shorter than
+    :data:`SHORT_ARC_RAD` is left at least :data:`EXIT_LAG_RAD` beyond its arrival. ``flyable`` False drops those two (leg 0's ``turning`` stays): the tour of :func:`tour_lengths`."""
     from ..dubins import shortest_path_to_circle, shortest_path_with_turn
 
     cx, cy, r, _ = _arrays(loiters)
