@@ -86,16 +86,11 @@ def _clean(path: DubinsPath) -> DubinsPath:
 
 
 def _join(a: DubinsPath, alt_a: Callable, b: DubinsPath, alt_b: Callable) -> tuple[DubinsPath, Callable]:
-    """``a`` then ``b`` (which starts where ``a`` ends) as one path, arcs of one circle merged, and
-    its altitude along it (m above home at arc length m)."""
+    """``a`` then ``b`` (which starts where ``a`` ends) as one path (its arcs of one circle are merged
+    by :func:`_clean` before encoding), and its altitude along it (m above home at arc length m)."""
     import numpy as np
 
-    segs = list(a.segments)
-    for sg in b.segments:
-        if segs and segs[-1].kind == sg.kind:
-            segs[-1] = type(sg)(sg.kind, segs[-1].length + sg.length)
-        else:
-            segs.append(sg)
+    segs = a.segments + b.segments
     la = a.length
 
     def alt(s):

@@ -26,13 +26,16 @@ SENSORS = [Sensor(*_ll(900.0, 700.0), 150.0, 1, "either", 100.0),
 
 
 def _settle(handle, link, vehicle_s: float) -> None:
-    """Read the link until ``vehicle_s`` of vehicle time have passed: settled on the hold. Counted in
+    """Read the link (or sleep, without one) until ``vehicle_s`` of vehicle time have passed: settled on the hold. Counted in
     vehicle time: on a loaded machine 2 s of wall time were not 40 s at speed-up 20, the aircraft was
     still converging onto the hold, the flow predicted along a circle it did not fly (140 m start)."""
     with handle.lock:
         t_end = handle.vehicle.time_s + vehicle_s
     while True:
-        link.recv(0.05)
+        if link is None:
+            time.sleep(0.1)
+        else:
+            link.recv(0.05)
         with handle.lock:
             if handle.vehicle.time_s >= t_end:
                 return
@@ -84,12 +87,7 @@ def test_cli_fly_sensors_flies_a_tour(tmp_path, capsys):
         with handle.lock:
             handle.vehicle.set_guided_target(HOME[0], HOME[1] + 0.002, 100.0, 120.0)
             handle.vehicle.set_mode(15)
-            t_end = handle.vehicle.time_s + 40.0
-        while True:  # settled on the hold, counted in vehicle time (see _settle)
-            time.sleep(0.1)
-            with handle.lock:
-                if handle.vehicle.time_s >= t_end:
-                    break
+        _settle(handle, None, 40.0)
         rc = main(["fly", "--connect", handle.connection_string, "--sensors", str(csv), "--out", str(tmp_path / "o"),
                    "--quiet"])
     finally:
