@@ -201,8 +201,7 @@ def check_tour(tour, track: Track, start_time_s: Optional[float] = None) -> Tour
         need = s.turns - TURNS_SLACK if not (last and tour.end == "hold") else min(s.turns, 1.0) - TURNS_SLACK
         if turns < need:
             failures.append(f"visit {k + 1}: {turns:.2f} turns flown, {s.turns:g} planned")
-        e, _ = distance_to_path(tour.legs[k], x[leg_start:cap], y[leg_start:cap])
-        legs.append(_leg(k, e))
+        legs.append(_leg(k, _leg_error(tour.legs[k], x[leg_start:cap], y[leg_start:cap], d[leg_start:cap], R)))
         i0 = ex + 1
         leg_start = ex + 1
     if tour.end == "return" and len(visits) == len(tour.order) and visits[-1].captured:
@@ -217,6 +216,16 @@ def check_tour(tour, track: Track, start_time_s: Optional[float] = None) -> Tour
                             f"(limits {rms_lim:.0f} / {max_lim:.0f} m)")
     return TourReport(passed=not failures, visits=tuple(visits), legs=tuple(legs), failures=tuple(failures),
                       limits={"transit_rms_m": rms_lim, "transit_max_m": max_lim, "turns_slack": TURNS_SLACK})
+
+
+def _leg_error(path, x: np.ndarray, y: np.ndarray, d_centre: np.ndarray, radius_m: float) -> np.ndarray:
+    """Cross-track (m) against the leg continued by its loiter circle, as the single-sensor checker
+    measures a transit: past the leg's end the aircraft flies on round the circle, and until it
+    holds the tangent (capture) the distance to the leg's end point alone would count that as error
+    (ArduPlane SITL: 30 m on a leg whose aircraft was 2-11 m off the circle after a reversal)."""
+    e, along = distance_to_path(path, x, y)
+    at_end = along >= path.length - 1e-6
+    return np.where(at_end, np.minimum(e, np.abs(d_centre - radius_m)), e)
 
 
 def _leg(k: int, e: np.ndarray) -> LegCheck:

@@ -21,10 +21,19 @@ example:
       -35.360,149.190,150,1,either,120
 
   Up to 12 sensors the order and directions are the proven optimum of the true tour length; above,
-  OR-Tools on the cost matrix then local search on the true length. --end return flies back to
+  OR-Tools on the cost matrix then local search on the true length. Up to 12, the order is then
+  re-optimised (local search, 1 s) on the legs as the autopilot flies them. --end return flies back to
   --return-to (default the start) and circles there. Outputs: .waypoints, .plan, .json (the tour),
   .geojson, .kml, .png.
 """
+
+
+def _order_words(tour) -> str:
+    if tour.proven:
+        return ", proven optimum order"
+    if tour.method == "exact" and (tour.extra.get("refined_gain_m") or 0.0) > 0.5:
+        return ", the model's proven optimum order re-optimised on the flown legs"
+    return ""
 
 
 def register(subparsers) -> None:
@@ -90,11 +99,14 @@ def run(args) -> int:
     if not args.quiet:
         print(f"tour of {len(tour.order)} sensors: {tour.length_m:,.0f} m, about {tour.time_s:.0f} s at "
               f"{tour.airspeed_ms:.1f} m/s, turn radius {tour.turn_radius_m:.1f} m ({tour.method}"
-              f"{', proven optimum order' if tour.proven else ''})")
+              f"{_order_words(tour)})")
         model = tour.extra.get("model_length_m")
         if model is not None and tour.length_m - model > 0.5:
             print(f"legs as the autopilot flies them: +{tour.length_m - model:,.0f} m over the model's "
                   f"{model:,.0f} m (loiters left late before short arcs, no bank reversals out of them)")
+        gain = tour.extra.get("refined_gain_m") or 0.0
+        if gain > 0.5:
+            print(f"order re-optimised on those legs: {gain:,.0f} m shorter than the model's optimum order flown")
         print("order: " + " ".join(f"{i + 1}{'+' if d == 'ccw' else '-'}" for i, d in zip(tour.order, tour.directions))
               + "   (sensor number, + ccw, - cw)")
         print(f"mission: {len(tour.mission.items)} items, {tour.autopilot}, {tour.encoding} encoding")

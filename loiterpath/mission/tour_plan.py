@@ -216,6 +216,9 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
     home_t = tuple(home) if home is not None else (start_lat, start_lon, 0.0)
     mission, roles = tour_mission(rows, frame, autopilot=autopilot, home=home_t)
     notes = [n for n in base.notes if not n.startswith("loiter:")]
+    if res.refined_gain_m > 0.5:
+        notes.append(f"order: re-optimised on the legs as flown, {res.refined_gain_m:,.0f} m shorter than the "
+                     f"model's optimum order flown")
     return TourPlan(
         origin_lat=lat0, origin_lon=lon0, start=(start_lat, start_lon, float(start_alt_m), float(heading_deg) % 360.0),
         sensors=tuple(sensors), order=res.order, directions=res.directions,
@@ -226,7 +229,7 @@ def make_tour_plan(*, start_lat: float, start_lon: float, start_alt_m: float, he
         autopilot=autopilot, mission=mission, roles=roles, length_m=res.length_m, time_s=res.length_m / tas,
         method=res.method, proven=res.proven, home=tuple(home) if home is not None else None, notes=tuple(notes),
         extra={"lower_bound_m": res.lower_bound_m, "plan_time_s": res.plan_time_s,
-               "model_length_m": res.model_length_m,
+               "model_length_m": res.model_length_m, "refined_gain_m": res.refined_gain_m,
                "arc_commanded_radius_m": base.extra["arc_commanded_radius_m"],
                "arc_nav_radius_m": base.extra["arc_nav_radius_m"], "nav_radius_m": navs,
                "loiter_model": base.extra["loiter_model"], "start_local": list(start)})

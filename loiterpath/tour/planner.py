@@ -16,6 +16,7 @@ from ..errors import InputError
 from .cost import ReturnTo, Visit, tour_lengths, tour_paths
 from .loiters import Loiter
 from .matrix import cost_matrix
+from .refine import REFINE_BUDGET_S, REFINE_MAX, flown_length, refine_flown
 from .search import branch_and_bound, loiter_matrix, nearest_neighbour_order, routing_order, _viterbi
 
 #: Loiters up to which the order is solved exactly.
@@ -30,7 +31,9 @@ class TourResult:
     (true cost: legs + turns + extra arcs), ``paths`` (legs as DubinsPath, the first from the
     start, the last to the return circle if any), ``visits``, ``lower_bound_m`` (the matrix optimum
     where computed, else None), ``method`` and ``proven`` (the order is the true optimum);
-    ``model_length_m`` the same order on the optimiser's model (legs not made flyable)."""
+    ``model_length_m`` the optimiser's order on its model (legs not made flyable);
+    ``refined_gain_m`` how much shorter, as flown, the order re-optimised on the flown legs is than
+    the optimiser's order flown (:mod:`.refine`; ``proven`` is then False)."""
 
     order: tuple[int, ...]
     directions: tuple[str, ...]
@@ -41,7 +44,8 @@ class TourResult:
     proven: bool
     lower_bound_m: Optional[float] = None
     plan_time_s: float = 0.0
-    model_length_m: Optional[float] = None  # the order's length on the model (flyable=False)
+    model_length_m: Optional[float] = None  # the optimiser's order on the model (flyable=False)
+    refined_gain_m: float = 0.0
 
 
 def default_budget_s(n: int) -> float:
@@ -63,7 +67,8 @@ def _centre_order(start, loiters, end, time_limit_s: float) -> list[int]:
 
 def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: float, *,
               end: Optional[ReturnTo] = None, method: str = "auto", time_limit_s: Optional[float] = None,
-              neighbours: int = NEIGHBOURS, turning: Optional[str] = None, flyable: bool = True) -> TourResult:
+              neighbours: int = NEIGHBOURS, turning: Optional[str] = None, flyable: bool = True,
+              refine_s: Optional[float] = None) -> TourResult:
     """Plan the tour from the ``start`` pose (x, y, theta rad) over ``loiters`` at ``turn_radius_m``;
     ``end`` None holds at the last loiter, a :class:`ReturnTo` flies to that circle. ``method``:
     "auto", "exact" (at most 14 loiters), "heuristic" or "nearest" (a baseline). ``time_limit_s``:
@@ -71,7 +76,9 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
     "cw"/"ccw": the aircraft turns that way at the start; the order is chosen as if it did not,
     then the first leg keeps the turn (:func:`.cost.tour_paths`; ``proven`` then False). The order is
     optimal (``proven``) for the model of :func:`.cost.tour_lengths`; the legs returned are flown as
-    an autopilot can fly them (``flyable``, see :func:`.cost.tour_paths`), which ``length_m`` counts."""
+    an autopilot can fly them (``flyable``, see :func:`.cost.tour_paths`), which ``length_m`` counts;
+    up to :data:`.refine.REFINE_MAX` loiters the order is then re-optimised on those legs for
+    ``refine_s`` seconds (None: :data:`.refine.REFINE_BUDGET_S`; 0: not at all)."""
     t0 = time.perf_counter()
     loiters = list(loiters)
     if not loiters:
@@ -129,6 +136,15 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
                                           time_limit_s=max(0.05, budget - (time.perf_counter() - t0)))
         proven = False
     paths, visits = tour_paths(start, loiters, order, sigmas, rho, end, turning, flyable)
+    model_order = (list(order), list(sigmas))
+    gain = 0.0
+    refine_budget = REFINE_BUDGET_S if refine_s is None else float(refine_s)
+    if flyable and 1 < n <= REFINE_MAX and refine_budget > 0.0 and method != "nearest":
+        flown = flown_length(paths, visits, loiters)
+        best, o2, s2, p2, v2 = refine_flown(start, loiters, order, sigmas, rho, end, turning, refine_budget)
+        if best < flown - 1e-6:
+            gain, order, sigmas, paths, visits = flown - best, o2, s2, p2, v2
+            proven = False  # the flown tour is shorter in another order than the model's optimum
     if turning is not None and proven:
         from ..dubins import shortest_path_to_circle
         from ..dubins.with_turn import keeps_turn
@@ -137,9 +153,10 @@ def plan_tour(start: Sequence[float], loiters: Sequence[Loiter], turn_radius_m: 
         free = shortest_path_to_circle(tuple(map(float, start)), (lo.x_m, lo.y_m), lo.radius_m, rho,
                                        "ccw" if sigmas[0] > 0 else "cw")
         proven = keeps_turn(free, turning)  # else the first leg is no longer the proven one
-    length = sum(p.length for p in paths) + sum(lo.turns_m for lo in loiters) + sum(v.extra_arc_m for v in visits)
+    length = flown_length(paths, visits, loiters)
     name = {1.0: "ccw", -1.0: "cw"}
-    model = float(tour_lengths(start, loiters, [order], [sigmas], rho, end)[0]) if flyable else float(length)
+    model = (float(tour_lengths(start, loiters, [model_order[0]], [model_order[1]], rho, end)[0]) if flyable
+             else float(length))
     return TourResult(order=tuple(order), directions=tuple(name[s] for s in sigmas), length_m=float(length),
                       paths=paths, visits=visits, method=method, proven=bool(proven), lower_bound_m=lower,
-                      plan_time_s=time.perf_counter() - t0, model_length_m=model)
+                      plan_time_s=time.perf_counter() - t0, model_length_m=model, refined_gain_m=float(gain))

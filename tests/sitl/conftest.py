@@ -56,26 +56,30 @@ def arduplane_binary() -> Path:
     return path
 
 
-@pytest.fixture
-def arduplane_sitl(arduplane_binary, sitl_instance):
-    """A running ArduPlane SITL (plane model, CMAC home, speedup from ARDUPLANE_SPEEDUP or 10);
-    yields the :class:`~loiterpath.sim.arduplane.ArduPlaneSITL`; stopped afterwards."""
+def start_sitl(binary, instance: int, speedup: float):
+    """A started :class:`~loiterpath.sim.arduplane.ArduPlaneSITL` (plane model, CMAC home) on
+    ``instance``, or on another free one if an xdist worker took it meanwhile."""
+    from loiterpath.errors import OperationError
     from loiterpath.sim.arduplane import ArduPlaneSITL
 
-    from loiterpath.errors import OperationError
-
-    speedup = float(os.environ.get("ARDUPLANE_SPEEDUP", "10"))
-    instance = sitl_instance
     for attempt in range(3):
-        sitl = ArduPlaneSITL(binary=arduplane_binary, instance=instance, speedup=speedup,
+        sitl = ArduPlaneSITL(binary=binary, instance=instance, speedup=speedup,
                              ardupilot_tree=os.environ.get("ARDUPILOT_TREE") or None)
         try:
             sitl.start(timeout_s=float(os.environ.get("ARDUPLANE_START_TIMEOUT", "120")))
-            break
+            return sitl
         except OperationError as exc:  # another xdist worker took the same instance meanwhile
             if "already in use" not in str(exc) or attempt == 2:
                 raise
             instance = free_instance()
+    raise AssertionError("unreachable")
+
+
+@pytest.fixture
+def arduplane_sitl(arduplane_binary, sitl_instance):
+    """A running ArduPlane SITL (plane model, CMAC home, speedup from ARDUPLANE_SPEEDUP or 10);
+    yields the :class:`~loiterpath.sim.arduplane.ArduPlaneSITL`; stopped afterwards."""
+    sitl = start_sitl(arduplane_binary, sitl_instance, float(os.environ.get("ARDUPLANE_SPEEDUP", "10")))
     try:
         yield sitl
     finally:

@@ -2,8 +2,11 @@
 ArduPlane SITL fixtures of tests/sitl (loaded by path, as tests/e2e does)."""
 
 import importlib.util
+import os
 import sys
 from pathlib import Path
+
+import pytest
 
 _TESTS = Path(__file__).resolve().parents[1]
 _DUBINS = str(_TESTS / "dubins")
@@ -17,3 +20,14 @@ _spec.loader.exec_module(_sitl)
 arduplane_binary = _sitl.arduplane_binary
 sitl_instance = _sitl.sitl_instance
 arduplane_sitl = _sitl.arduplane_sitl
+
+
+@pytest.fixture
+def arduplane_sitl_handover(arduplane_binary, sitl_instance):
+    """ArduPlane SITL at a speed-up for a timed hand-over (ARDUPLANE_HANDOVER_SPEEDUP or 5: the
+    link's wall-clock costs grow with the speed-up, and the brief times the hand-over at 1-5x)."""
+    sitl = _sitl.start_sitl(arduplane_binary, sitl_instance, float(os.environ.get("ARDUPLANE_HANDOVER_SPEEDUP", "5")))
+    try:
+        yield sitl
+    finally:
+        sitl.stop()

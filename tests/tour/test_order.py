@@ -142,7 +142,7 @@ def test_flyable_legs_leave_loiters_late_and_keep_their_turn():
 
     loiters = field(7, 6, ("cw", "ccw", "either"))
     model = plan_tour((0.0, 0.0, 0.0), loiters, RHO, flyable=False)
-    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO)
+    res = plan_tour((0.0, 0.0, 0.0), loiters, RHO, refine_s=0)  # the model's order, its legs flyable
     assert res.order == model.order and res.length_m >= model.length_m
     lagged = 0
     for k, v in enumerate(res.visits[:-1]):
@@ -159,3 +159,49 @@ def test_flyable_legs_leave_loiters_late_and_keep_their_turn():
         assert left == pytest.approx(EXIT_LAG_RAD, abs=1e-9)
         assert v.extra_arc_m == pytest.approx(loiters[v.index].radius_m * EXIT_LAG_RAD)
     assert lagged >= 1
+
+
+def _flown(start, loiters, order, sigmas, end=None, turning=None):
+    from loiterpath.tour.refine import flown_length
+
+    return flown_length(*tour_paths(start, loiters, order, sigmas, RHO, end, turning, True), loiters)
+
+
+@settings(max_examples=4, deadline=None)
+@given(st.integers(0, 10_000), st.booleans())
+def test_order_refined_on_the_flown_legs_against_brute_force(seed, turning):
+    """The order re-optimised on the flown legs: never longer than the model's optimum flown, its
+    length that of its own legs, a local optimum of its moves, and against a brute force over
+    every order and circulation of 4 loiters on the flown cost within 2 %."""
+    from loiterpath.tour.refine import _moves
+
+    loiters = field(seed, 4, ("cw", "ccw", "either"))
+    start = (0.0, 0.0, 0.3)
+    turn = "cw" if turning else None
+    model = plan_tour(start, loiters, RHO, turning=turn, refine_s=0)
+    res = plan_tour(start, loiters, RHO, turning=turn, refine_s=30.0)
+    sig = [1.0 if d == "ccw" else -1.0 for d in res.directions]
+    assert res.length_m == pytest.approx(_flown(start, loiters, res.order, sig, turning=turn), rel=1e-12)
+    assert res.length_m <= model.length_m + 1e-6
+    assert res.refined_gain_m == pytest.approx(model.length_m - res.length_m, abs=1e-6)
+    assert res.model_length_m == pytest.approx(model.model_length_m, rel=1e-12)
+    assert (res.order, res.directions) == (model.order, model.directions) or not res.proven
+    for o2, s2 in _moves(list(res.order), sig, loiters):
+        assert _flown(start, loiters, o2, s2, turning=turn) >= res.length_m - 1e-6
+    best = min(_flown(start, loiters, o, s, turning=turn) for o, s in zip(*all_tours(loiters)))
+    assert best - 1e-6 <= res.length_m <= 1.02 * best
+
+
+def test_order_refined_on_the_flown_legs_shortens_a_tour():
+    """A field where the model's optimum is not the best order as flown (found by a sweep of random
+    fields: 7 of 12 were shorter re-optimised, by up to 4.6 %)."""
+    rng = np.random.default_rng(1)
+    n = int(rng.integers(4, 8))
+    loiters = [Loiter(float(rng.uniform(-1500, 1500)), float(rng.uniform(-1500, 1500)),
+                      float(rng.uniform(100, 200)), float(rng.choice([0, 1])), str(rng.choice(["cw", "ccw", "either"])))
+               for _ in range(n)]
+    start = (0.0, -2000.0, math.pi / 2)
+    model = plan_tour(start, loiters, 60.0, refine_s=0)
+    res = plan_tour(start, loiters, 60.0)
+    assert res.refined_gain_m > 0.01 * model.length_m and not res.proven
+    assert res.length_m == pytest.approx(model.length_m - res.refined_gain_m)
