@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from loiterpath.tour import Loiter, ReturnTo, cost_matrix, plan_tour, tour_lengths, tour_paths
@@ -167,12 +167,14 @@ def _flown(start, loiters, order, sigmas, end=None, turning=None):
     return flown_length(*tour_paths(start, loiters, order, sigmas, RHO, end, turning, True), loiters)
 
 
-@settings(max_examples=4, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(st.integers(0, 10_000), st.booleans())
+@example(1526, False)  # the model's optimum reversed was 4.6 % shorter flown: a descent missed it
 def test_order_refined_on_the_flown_legs_against_brute_force(seed, turning):
     """The order re-optimised on the flown legs: never longer than the model's optimum flown, its
     length that of its own legs, a local optimum of its moves, and against a brute force over
-    every order and circulation of 4 loiters on the flown cost within 2 %."""
+    every order and circulation of 4 loiters on the flown cost: the same length (up to 6 loiters
+    every tour is ranked by its model length and flown, refine.ENUMERATE_MAX)."""
     from loiterpath.tour.refine import _moves
 
     loiters = field(seed, 4, ("cw", "ccw", "either"))
@@ -189,7 +191,7 @@ def test_order_refined_on_the_flown_legs_against_brute_force(seed, turning):
     for o2, s2 in _moves(list(res.order), sig, loiters):
         assert _flown(start, loiters, o2, s2, turning=turn) >= res.length_m - 1e-6
     best = min(_flown(start, loiters, o, s, turning=turn) for o, s in zip(*all_tours(loiters)))
-    assert best - 1e-6 <= res.length_m <= 1.02 * best
+    assert res.length_m == pytest.approx(best, rel=1e-9)
 
 
 def test_order_refined_on_the_flown_legs_shortens_a_tour():
