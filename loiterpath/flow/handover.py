@@ -87,17 +87,26 @@ REAIM_WINDOW_S = 1.0
 LATE_VEHICLE_S = 0.1
 
 
-def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock,
-                    uplink_s: float) -> tuple[float, VehicleClock, bool]:
+#: how long (wall s) before the send the moment is re-timed on the aircraft's position, and how often
+RETIME_WALL_S = 1.5
+RETIME_EVERY_S = 0.1
+
+
+def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock, uplink_s: float,
+                    retime: Optional[Callable[[], Optional[float]]] = None) -> tuple[float, VehicleClock, bool, float]:
     """Read the link until it is time to send the switch for ``moment_vehicle_s``; returns the wall
-    time it was meant to leave, the clock last used, and whether the moment was missed (the vehicle
-    clock ran ahead of the wait by more than :data:`LATE_VEHICLE_S`: send nothing, plan again). The
-    send time is re-aimed from the newest telemetry on every pass: a vehicle clock whose rate drifts
-    (a busy machine, a simulator falling behind and catching up) then costs only its drift over the
-    time still to wait, not over the whole wait."""
+    time it was meant to leave, the clock last used, whether the moment was missed (the vehicle
+    clock ran ahead of the wait by more than :data:`LATE_VEHICLE_S`: send nothing, plan again), and
+    the moment (vehicle s) finally aimed at. The send time is re-aimed from the newest telemetry on
+    every pass: a vehicle clock whose rate drifts (a busy machine, a simulator falling behind and
+    catching up) then costs only its drift over the time still to wait, not over the whole wait.
+    ``retime()``, called in the last :data:`RETIME_WALL_S` on new telemetry, may move the moment to
+    when the aircraft is really at the plan's start (:func:`.moment.retime_moment`; None: stays)."""
     from .observe import fit_clock
 
     target = send_time(moment_vehicle_s, clock, uplink_s)
+    last_retime = -math.inf
+    last_sample = None
     while True:
         recent = observer.window(REAIM_WINDOW_S)
         try:
@@ -107,14 +116,26 @@ def wait_for_moment(link, observer, moment_vehicle_s: float, clock: VehicleClock
         if fresh is not None:
             clock = fresh
             target = send_time(moment_vehicle_s, clock, uplink_s)
+        now = time.monotonic()
+        newest = observer.samples[-1].time_s if observer.samples else None
+        if (retime is not None and target - now < RETIME_WALL_S and now - last_retime >= RETIME_EVERY_S
+                and newest is not None and newest != last_sample):
+            last_retime, last_sample = now, newest
+            moved = retime()
+            if moved is not None:
+                moment_vehicle_s = moved
+                # a moment moved into the past is sent now: the aircraft is at the start already
+                target = max(send_time(moment_vehicle_s, clock, uplink_s), time.monotonic())
+                if target - time.monotonic() <= 0.0:
+                    return target, clock, False, moment_vehicle_s
         left = target - time.monotonic()
         if left <= 0:
-            return target, clock, -left * clock.rate > LATE_VEHICLE_S
+            return target, clock, -left * clock.rate > LATE_VEHICLE_S, moment_vehicle_s
         if left > 0.02:
             link.recv(min(left - 0.01, 0.02))
         else:
             time.sleep(left)
-            return target, clock, False
+            return target, clock, False, moment_vehicle_s
 
 
 #: the switch is re-sent only on evidence that it was lost: no ACK, and a MISSION_CURRENT sent after it

@@ -160,6 +160,74 @@ def predict(state: AircraftState, hold: Optional[HoldCircle], airspeed_ms: Optio
                         state.turn_rate_dps, horizon_s)
 
 
+#: the re-timed switch must bring the aircraft within this (m) of the plan's start, else it is not re-timed
+RETIME_MISS_M = 10.0
+#: and moves the moment by at most this (vehicle s)
+RETIME_MAX_S = 1.5
+_RETIME_STEP_S = 0.05
+
+
+def _hold_positions(hold: HoldCircle, state: AircraftState, airspeed_ms: float, wind_ms: tuple[float, float],
+                    taus: np.ndarray) -> np.ndarray:
+    """(n, 2) positions (m, in the hold centre's frame) at the sorted horizons ``taus`` along the hold."""
+    frame = LocalFrame(hold.lat_deg, hold.lon_deg)
+    x0, y0 = frame.to_local(state.lat_deg, state.lon_deg)
+    phi = math.atan2(float(y0), float(x0))
+    sign = -1.0 if hold.cw else 1.0
+    out = np.empty((taus.size, 2))
+    t = 0.0
+    for k, tau in enumerate(taus):
+        while t < tau - 1e-12:
+            dt = min(_STEP_S, tau - t)
+            gs = _tangent_groundspeed(phi + sign * math.pi / 2, airspeed_ms, wind_ms)
+            mid = phi + sign * gs * dt / (2 * hold.radius_m)
+            gs = _tangent_groundspeed(mid + sign * math.pi / 2, airspeed_ms, wind_ms)
+            phi += sign * max(gs, 0.0) * dt / hold.radius_m
+            t += dt
+        out[k] = hold.radius_m * math.cos(phi), hold.radius_m * math.sin(phi)
+    return out
+
+
+def retime_moment(state: AircraftState, hold: Optional[HoldCircle], airspeed_ms: Optional[float],
+                  wind_ms: tuple[float, float], target_lat: float, target_lon: float,
+                  moment_vehicle_s: float) -> Optional[float]:
+    """The vehicle time (s) near ``moment_vehicle_s`` (within :data:`RETIME_MAX_S`) at which the
+    aircraft, predicted from the newest ``state`` on what it flies (as :func:`predict`), passes
+    closest to the plan's start (``target_lat``/``target_lon``); None when that pass misses it by
+    more than :data:`RETIME_MISS_M` (then the moment stands).
+
+    Why: the moment was chosen seconds ahead, and a prediction that far errs mostly along the track
+    (a hold in 8 m/s on ArduPlane SITL: the true airspeed varies 22.9-24.2 m/s round the circle, and
+    the aircraft was 6-7 m ahead of the plan's start at the switch). Just before the switch the
+    newest state sees the start from a short horizon; switching when the aircraft is there takes the
+    along-track error out."""
+    h0 = moment_vehicle_s - state.time_s
+    lo, hi = max(0.0, h0 - RETIME_MAX_S), h0 + RETIME_MAX_S
+    if hi <= 0.0:
+        return None
+    taus = np.arange(lo, hi + 0.5 * _RETIME_STEP_S, _RETIME_STEP_S)
+    if hold is not None and airspeed_ms is not None and airspeed_ms > 1.0:
+        frame = LocalFrame(hold.lat_deg, hold.lon_deg)
+        xy = _hold_positions(hold, state, airspeed_ms, wind_ms, taus)
+    else:
+        frame = LocalFrame(state.lat_deg, state.lon_deg)
+        pts = [predict_pose(state.lat_deg, state.lon_deg, state.alt_rel_m, state.course_deg, state.groundspeed_ms,
+                            state.turn_rate_dps, float(tau)) for tau in taus]
+        px, py = frame.to_local(np.array([p.lat_deg for p in pts]), np.array([p.lon_deg for p in pts]))
+        xy = np.column_stack([np.asarray(px, float), np.asarray(py, float)])
+    tx, ty = frame.to_local(target_lat, target_lon)
+    d2 = (xy[:, 0] - float(tx)) ** 2 + (xy[:, 1] - float(ty)) ** 2
+    k = int(np.argmin(d2))
+    if d2[k] > RETIME_MISS_M ** 2 or k == d2.size - 1 or (k == 0 and lo > 0.0):
+        return None  # too far, or the closest pass lies outside the window searched
+    tau = float(taus[k])
+    if 0 < k < d2.size - 1:  # the vertex of the parabola through the three nearest squared distances
+        den = d2[k - 1] - 2.0 * d2[k] + d2[k + 1]
+        if den > 0:
+            tau += 0.5 * _RETIME_STEP_S * (d2[k - 1] - d2[k + 1]) / den
+    return state.time_s + tau
+
+
 def choose_moment(state: AircraftState, clock: VehicleClock, lead_wall_s: float, *, now_wall_s: float,
                   hold: Optional[HoldCircle], airspeed_ms: Optional[float],
                   wind_ms: tuple[float, float], lead_m: float = 0.0) -> HandoverMoment:

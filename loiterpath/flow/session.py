@@ -19,7 +19,7 @@ from ..progress import ProgressCallback
 from .handover import (MissionForHandover, Switch, activation_from_telemetry, keep_running_hold, send_time,
                        switch_now, wait_for_moment)
 from .linkmodel import LatencyEstimate, LinkModel, measure_link
-from .moment import HandoverMoment, choose_moment, fit_hold
+from .moment import HandoverMoment, choose_moment, fit_hold, retime_moment
 from .observe import AircraftState, Observer, VehicleClock, check_fresh, drain, fit_clock, measure_state
 from .wind import WindEstimate, choose_wind
 
@@ -149,6 +149,17 @@ def observe_vehicle(link, observer: Observer, opts: FlowOptions, wind_ms: Option
     return Observation(model, meas.current, clock, state, wind, _in_auto(link), observer.tracker.mission_seq)
 
 
+def _retimer(observer: Observer, window_s: float, clock_rate: float, hold, airspeed_ms: Optional[float],
+             wind_vector: tuple[float, float], moment: HandoverMoment) -> Callable[[], Optional[float]]:
+    """The re-timing :func:`wait_for_moment` calls: the moment at which the newest state says the
+    aircraft reaches the plan's start (the moment's pose), or None."""
+    def retime() -> Optional[float]:
+        state = measure_state(observer.window(window_s), clock_rate)
+        return retime_moment(state, hold, airspeed_ms, wind_vector, moment.pose.lat_deg, moment.pose.lon_deg,
+                             moment.vehicle_s)
+    return retime
+
+
 def hand_over(link, observer: Observer, obs: Observation, opts: FlowOptions, *,
               plan_at: Callable[[HandoverMoment], Any], check: Callable[[Any, AircraftState, HandoverMoment], None],
               airspeed_ms: Optional[float], notes: list,
@@ -202,7 +213,9 @@ def hand_over(link, observer: Observer, obs: Observation, opts: FlowOptions, *,
         if not missed:
             report(3, 5, "waiting for the hand-over moment")
             t_wait = time.monotonic()
-            t_send, clock, missed = wait_for_moment(link, observer, moment.vehicle_s, clock, model.uplink_s)
+            retime = _retimer(observer, opts.state_window_s, clock.rate, hold, airspeed_ms, wind.vector, moment)
+            t_send, clock, missed, aimed_s = wait_for_moment(link, observer, moment.vehicle_s, clock,
+                                                             model.uplink_s, retime=retime)
             waited = time.monotonic() - t_wait
             if not missed:
                 break
@@ -217,7 +230,10 @@ def hand_over(link, observer: Observer, obs: Observation, opts: FlowOptions, *,
     observer.reached.clear()  # from here on, items of the new mission
     switch = dataclasses.replace(switch_now(link, in_auto=obs.in_auto, first_seq=handed.first_seq, clock=clock,
                                             rtt_s=model.rtt_cmd_s, mission_current=observer.mission_current),
-                                 waited_s=waited, planned_send_s=t_send, moment_vehicle_s=moment.vehicle_s)
+                                 waited_s=waited, planned_send_s=t_send, moment_vehicle_s=aimed_s)
+    if abs(aimed_s - moment.vehicle_s) >= 0.01:
+        notes.append(f"switch re-timed by {aimed_s - moment.vehicle_s:+.2f} s (vehicle) on the newest telemetry: "
+                     "when the aircraft was predicted at the plan's start")
     # the activation by the vehicle's own MISSION_CURRENT when it streams it
     until = time.monotonic() + max(0.3, 3.0 / (opts.telemetry_hz * clock.rate))
     active_v = None

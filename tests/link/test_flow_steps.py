@@ -268,3 +268,55 @@ def test_a_straight_pose_turns_no_way():
     assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, 0.2, 3.0).turning is None
     assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, 10.0, 3.0).turning == "cw"
     assert predict_pose(HOME[0], HOME[1], 100.0, 90.0, 23.0, -10.0, 3.0).turning == "ccw"
+
+
+# ----------------------------------------------------------------------------- re-timing the switch
+@settings(max_examples=20, deadline=None)
+@given(cw=st.booleans(), we=st.floats(-8.0, 8.0), wn=st.floats(-8.0, 8.0), tas_error=st.floats(-0.7, 0.7))
+def test_the_switch_is_retimed_to_when_the_aircraft_reaches_the_plans_start(cw, we, wn, tas_error):
+    """Reproduction (ArduPlane SITL, holds in 8 m/s): a moment chosen 12 s ahead on a hold with the
+    true airspeed off by a few tenths (it varies round the hold) puts the plan's start metres from
+    where the aircraft is then. Re-timed from a state 1 s before the moment, the switch comes when
+    the aircraft is there."""
+    from loiterpath.flow.moment import retime_moment
+
+    track = _circle_samples(200.0, -100.0, 110.0, cw, 600, wind=(we, wn))
+    seen = track[:300]
+    hold = fit_hold(seen)
+    first = measure_state(seen[-10:])
+    horizon = 12.0
+    start = predict_on_hold(hold, first, 23.0 + tas_error, (we, wn), horizon)  # the plan's start
+    moment_s = first.time_s + horizon
+    late = measure_state(track[300 + 100 - 10:300 + 100])  # 1 s before the moment
+    t = retime_moment(late, hold, 23.0, (we, wn), start.lat_deg, start.lon_deg, moment_s)
+
+    def truth_at(ts):
+        k = min(int(ts / 0.1), len(track) - 2)
+        a = ts / 0.1 - k
+        frame = LocalFrame(start.lat_deg, start.lon_deg)
+        p0, p1 = (frame.to_local(track[j].lat_deg, track[j].lon_deg) for j in (k, k + 1))
+        return math.hypot(float(p0[0]) * (1 - a) + float(p1[0]) * a, float(p0[1]) * (1 - a) + float(p1[1]) * a)
+
+    assert t is not None and abs(t - moment_s) <= 1.5
+    assert truth_at(t) < 0.5
+    assert truth_at(t) <= truth_at(moment_s) + 0.01
+    if abs(tas_error) > 0.3:  # the moment itself was metres off
+        assert truth_at(moment_s) > 2.0
+
+
+def test_a_start_the_aircraft_does_not_pass_keeps_the_moment():
+    from loiterpath.flow.moment import predict_pose, retime_moment
+
+    frame = LocalFrame(HOME[0], HOME[1])
+    line = []
+    for k in range(50):
+        lat, lon = frame.to_geodetic(23.0 * 0.1 * k, 0.0)
+        line.append(_s(0.1 * k, 0.005 * k, float(lat), float(lon), 90.0, 23.0))
+    state = measure_state(line[-10:])
+    on = predict_pose(state.lat_deg, state.lon_deg, 100.0, 90.0, 23.0, 0.0, 3.0)
+    assert retime_moment(state, None, None, (0.0, 0.0), on.lat_deg, on.lon_deg, state.time_s + 3.4) == \
+        pytest.approx(state.time_s + 3.0, abs=0.01)
+    lat, lon = frame.to_geodetic(23.0 * 4.9 + 23.0 * 3.0, 30.0)  # 30 m to the side of the line
+    assert retime_moment(state, None, None, (0.0, 0.0), float(lat), float(lon), state.time_s + 3.0) is None
+    lat, lon = frame.to_geodetic(23.0 * 4.9 + 23.0 * 6.0, 0.0)  # on the line, 3 s beyond the window
+    assert retime_moment(state, None, None, (0.0, 0.0), float(lat), float(lon), state.time_s + 1.0) is None
