@@ -113,7 +113,7 @@ def _plan_options(link, state: AircraftState, samples: Sequence[Any], wind: Wind
         if params.roll_limit_deg is None or airspeed is None:
             raise OperationError("cannot read the roll limit (ROLL_LIMIT_DEG / LIM_ROLL_CD) or cruise "
                                  "airspeed (AIRSPEED_CRUISE / TRIM_ARSPD_CM): give the turn radius")
-        kw.update(airspeed_ms=airspeed, bank_limit_deg=params.roll_limit_deg)
+        kw.update(airspeed_ms=airspeed, bank_limit_deg=params.roll_limit_deg, roll_limit_deg=params.roll_limit_deg)
     if "true_airspeed_ms" not in kw:
         tas = measured_true_airspeed(samples, kw["wind_ms"])
         if tas is not None:

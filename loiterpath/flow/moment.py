@@ -128,6 +128,16 @@ def _tangent_groundspeed(heading_rad: float, airspeed: float, wind: tuple[float,
     return along + math.sqrt(max(airspeed * airspeed - cross * cross, 0.0))
 
 
+def _advance_on_hold(phi: float, sign: float, dt: float, radius_m: float, airspeed_ms: float,
+                     wind_ms: tuple[float, float]) -> float:
+    """The bearing (rad, from the centre) ``dt`` s on round the hold, by the midpoint rule: the
+    ground speed at the half step's tangent."""
+    gs = _tangent_groundspeed(phi + sign * math.pi / 2, airspeed_ms, wind_ms)
+    mid = phi + sign * gs * dt / (2 * radius_m)
+    gs = _tangent_groundspeed(mid + sign * math.pi / 2, airspeed_ms, wind_ms)
+    return phi + sign * max(gs, 0.0) * dt / radius_m
+
+
 def predict_on_hold(hold: HoldCircle, state: AircraftState, airspeed_ms: float, wind_ms: tuple[float, float],
                     horizon_s: float) -> PredictedPose:
     """The pose ``horizon_s`` vehicle seconds on along ``hold`` from the state's position."""
@@ -138,11 +148,7 @@ def predict_on_hold(hold: HoldCircle, state: AircraftState, airspeed_ms: float, 
     t = 0.0
     while t < horizon_s:
         dt = min(_STEP_S, horizon_s - t)
-        # midpoint rule: the ground speed at the half step's tangent
-        gs = _tangent_groundspeed(phi + sign * math.pi / 2, airspeed_ms, wind_ms)
-        mid = phi + sign * gs * dt / (2 * hold.radius_m)
-        gs = _tangent_groundspeed(mid + sign * math.pi / 2, airspeed_ms, wind_ms)
-        phi += sign * max(gs, 0.0) * dt / hold.radius_m
+        phi = _advance_on_hold(phi, sign, dt, hold.radius_m, airspeed_ms, wind_ms)
         t += dt
     lat, lon = frame.to_geodetic(hold.radius_m * math.cos(phi), hold.radius_m * math.sin(phi))
     heading_math = phi + sign * math.pi / 2
@@ -179,10 +185,7 @@ def _hold_positions(hold: HoldCircle, state: AircraftState, airspeed_ms: float, 
     for k, tau in enumerate(taus):
         while t < tau - 1e-12:
             dt = min(_STEP_S, tau - t)
-            gs = _tangent_groundspeed(phi + sign * math.pi / 2, airspeed_ms, wind_ms)
-            mid = phi + sign * gs * dt / (2 * hold.radius_m)
-            gs = _tangent_groundspeed(mid + sign * math.pi / 2, airspeed_ms, wind_ms)
-            phi += sign * max(gs, 0.0) * dt / hold.radius_m
+            phi = _advance_on_hold(phi, sign, dt, hold.radius_m, airspeed_ms, wind_ms)
             t += dt
         out[k] = hold.radius_m * math.cos(phi), hold.radius_m * math.sin(phi)
     return out

@@ -125,6 +125,18 @@ MIN_LOITER_SWEEP_DEG = 0.5
 #: risk the extra circle when entered a few degrees off.
 MIN_FIRST_LOITER_SWEEP_DEG = 25.0
 
+#: A straight at least this long after an arc gets an *anchor*: a waypoint on it
+#: EXIT_TARGET_DISTANCE_M past the arc's end, the arc's exit target instead of the straight's far
+#: end. ArduPlane tracks the leg after a loiter from where it left it (param4 = 1), so an arc flown
+#: wide puts the whole straight off parallel until its end: on ArduPlane SITL in 8 m/s, a 136 deg
+#: first arc at the 65 deg roll limit left 36 m out, and the 1,043 m straight after it converged
+#: linearly (21 m RMS). With the anchor the leg from the exit ends 200 m on, and the rest is the
+#: planned line from the anchor.
+ANCHOR_MIN_STRAIGHT_M = 2.0 * EXIT_TARGET_DISTANCE_M
+#: The anchor is accepted this far (m) before it: an aircraft off the line then turns onto the
+#: planned line half-way instead of reaching the anchor at an angle and overshooting (15 m).
+ANCHOR_ACCEPT_M = 0.5 * EXIT_TARGET_DISTANCE_M
+
 #: Acceptance radius (m) of the path-start waypoint (0: the autopilot's own). ArduPlane tracks a
 #: waypoint leg from the previous waypoint, and for the first leg of a mission started while the
 #: aircraft is already in AUTO that is the old mission's target (e.g. a hold loiter's centre,
@@ -155,6 +167,7 @@ STRAIGHT_SHIFT_K = 1.0
 # roles recorded per item (Plan.extra["item_roles"])
 ROLE_HOME, ROLE_ARC, ROLE_EXIT, ROLE_STRAIGHT, ROLE_WAYPOINT = "home", "arc", "arc-exit", "straight-end", "waypoint"
 ROLE_CORNER = "arc-corner"  # a short first arc flown as a waypoint at its end
+ROLE_ANCHOR = "straight-anchor"  # a waypoint on a long straight, EXIT_TARGET_DISTANCE_M after its arc
 ROLE_START = "path-start"  # the path's start, before a first leg that is tracked as a line
 ROLE_TARGET, ROLE_HOLD, ROLE_RTL = "target-loiter", "hold-loiter", "rtl"
 
@@ -308,6 +321,12 @@ def arcs_rows(path: DubinsPath, alt_at, *, arc_commanded_radius_m: float, arc_na
             # a straight (or an arc too short to be a loiter): a waypoint where it ends, unless a
             # straight follows. It is put on the line ahead, far enough from the previous arc's
             # centre for any exit test, and accepted (param2) as the aircraft reaches the end.
+            after_arc = i > 0 and loiter_kinds[i - 1] and seg.kind == "S"
+            if after_arc and seg.length >= ANCHOR_MIN_STRAIGHT_M:
+                # the arc's exit target on the planned line, so the rest is tracked along it
+                ax, ay = poses[i][0] + reach * math.cos(th1), poses[i][1] + reach * math.sin(th1)
+                rows.add(ROLE_ANCHOR, MAV_CMD_NAV_WAYPOINT, ax, ay, float(alt_at(float(bounds[i]) + reach)),
+                         p2=quantize_acceptance_radius(ANCHOR_ACCEPT_M, autopilot))
             if last or loiter_kinds[i + 1] or segs[i + 1].kind != "S":
                 ext = max(0.0, reach - seg.length)
                 hand_over = lead_m if last else straight_end_acceptance_m(lead_m, arc_commanded_radius_m, rho)

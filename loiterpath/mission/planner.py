@@ -153,7 +153,7 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
               max_descent_gradient: Optional[float] = None, bank_margin: float = DEFAULT_BANK_MARGIN,
               chord_tolerance_m: float = DEFAULT_CHORD_TOLERANCE_M,
               min_wp_spacing_m: Optional[float] = None, start_waypoint: Optional[bool] = None,
-              turning: Optional[str] = None) -> Plan:
+              turning: Optional[str] = None, roll_limit_deg: Optional[float] = None) -> Plan:
     """Plan the shortest flyable route from the aircraft to a loiter over the sensor.
 
     Aircraft: ``start_lat``/``start_lon`` (deg), ``start_alt_m`` (m above home), ``heading_deg``
@@ -174,7 +174,9 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
     aircraft is in a turn that way at the start (a hold): the path then does not start with the
     opposite turn (:func:`loiterpath.dubins.shortest_path_with_turn`). ``max_climb_gradient`` /
     ``max_descent_gradient``: altitude change per metre of path. ``bank_margin``: radius margin
-    over the bank limit. ``chord_tolerance_m`` / ``min_wp_spacing_m``: waypoint sampling.
+    over the bank limit. ``roll_limit_deg``: the autopilot's own roll limit (deg), when known (as
+    ``fly`` reads it): the derived radius then keeps a roll reserve at the worst-case ground speed
+    (:mod:`.turn_radius`), which in strong wind is wider than the bank and L1 limits. ``chord_tolerance_m`` / ``min_wp_spacing_m``: waypoint sampling.
     ``start_waypoint``: a waypoint at the path's start before a first waypoint leg (True for a
     mission the vehicle will start while already in AUTO, where ArduPlane tracks that leg from the
     old mission's target; None: only before a first straight; False: never).
@@ -267,11 +269,15 @@ def make_plan(*, start_lat: float, start_lon: float, start_alt_m: float, heading
         tas = airspeed * tas_factor if true_tas is None else true_tas
         # the radius is sized for the faster of the two (a measured speed is one sample of it)
         tr = plan_turn_radius(max(tas, airspeed * tas_factor), bank_limit_deg, wind, margin=_num("bank_margin", bank_margin, nonneg=True),
-                              l1_period_s=l1_period_s, l1_damping=l1_damping)
+                              l1_period_s=l1_period_s, l1_damping=l1_damping, roll_limit_deg=roll_limit_deg)
         rho_req = tr.radius_m
         radius_info = {"source": tr.limited_by, "radius_m": tr.radius_m, "bank_radius_m": tr.bank_radius_m,
                        "l1_trackable_radius_m": tr.l1_radius_m, "groundspeed_max_ms": tr.groundspeed_max_ms,
-                       "bank_margin": bank_margin}
+                       "bank_margin": bank_margin, "roll_reserve_radius_m": tr.roll_radius_m}
+        if tr.limited_by == "roll":
+            notes.append(f"turn radius {tr.radius_m:.1f} m keeps a roll reserve below the autopilot's "
+                         f"{float(roll_limit_deg):g} deg at {tr.groundspeed_max_ms:.1f} m/s ground speed "
+                         f"(L1 alone: {tr.l1_radius_m:.1f} m)")
 
     # ---- loiter model, commanded and flown radii ------------------------------------------------
     if loiter_model is None:

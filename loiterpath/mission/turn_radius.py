@@ -24,12 +24,22 @@ Two limits apply, and the planned radius is the larger:
   ``arcs`` encoding, 30 m arcs (commanded ~17 m) 29-38 m RMS; the embedded simulator settles any
   smaller loiter at about 51 m. The trackable minimum is that radius plus ``TRACKABLE_MARGIN``,
   computed at the worst-case ground speed (about 0.63 L1).
+* **Roll reserve** (only when the autopilot's roll limit is given, as ``fly`` does). On the flown
+  circle the circle law demands ``(V^2 + Kx K) / R`` of lateral acceleration, and entering an arc
+  from straight flight it needs more for a few seconds while it rolls in. Where that meets the roll
+  limit the arc is flown wide: on ArduPlane SITL in 8 m/s (roll limit 65 deg) a 136 deg first arc
+  planned at 61.9 m, the L1 minimum at 30.5 m/s downwind, was flown at the limit for 3 s and left
+  34 m outside. In calm air the L1 minimum leaves 60 % of the roll limit's acceleration in reserve
+  (22 m/s, 50.8 m), in 5 m/s about 28 % (every flight met its targets), in 8 m/s 17 %. So the radius
+  keeps ``ROLL_RESERVE`` (30 %): ``R >= 1.3 (V^2 + Kx K) / (g tan(roll limit))`` at the worst-case
+  ground speed. It never binds in calm air at a 65 deg limit; in 8 m/s it gives about 73 m.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -42,6 +52,8 @@ DEFAULT_BANK_MARGIN = 0.2
 TRACKABLE_MARGIN = 0.05
 #: ``Kx * K``: the L1 radial gain times the loiter offset area (m^2/s^2, period-independent).
 LOITER_OFFSET_ACCEL = (2.0 * math.pi / 15.0) ** 2 * 1050.0
+#: Lateral acceleration kept in reserve below the autopilot's roll limit (module docstring).
+ROLL_RESERVE = 0.3
 #: ArduPlane SITL plane model values (Tools/autotest/models/plane.parm).
 DEFAULT_L1_PERIOD_S = 15.0
 DEFAULT_L1_DAMPING = 0.75
@@ -125,8 +137,9 @@ def l1_trackable_radius_m(groundspeed_ms: float, period_s: float = DEFAULT_L1_PE
 class TurnRadius:
     """A planned turn radius and where it came from (metres, m/s).
 
-    ``radius_m`` = max(``bank_radius_m`` * (1 + margin), ``l1_radius_m``); ``limited_by`` says which
-    ("bank" or "l1"). ``groundspeed_max_ms`` is the worst-case ground speed both were computed with.
+    ``radius_m`` = max(``bank_radius_m`` * (1 + margin), ``l1_radius_m``, ``roll_radius_m``);
+    ``limited_by`` says which ("bank", "l1" or "roll"). ``groundspeed_max_ms`` is the worst-case
+    ground speed they were computed with; ``roll_radius_m`` 0 when no roll limit was given.
     """
 
     radius_m: float
@@ -134,12 +147,25 @@ class TurnRadius:
     l1_radius_m: float
     groundspeed_max_ms: float
     limited_by: str
+    roll_radius_m: float = 0.0
+
+
+def roll_reserve_radius_m(groundspeed_ms: float, roll_limit_deg: float, reserve: float = ROLL_RESERVE) -> float:
+    """Smallest radius (m) whose circle-law demand ``(V^2 + Kx K) / R`` at ``groundspeed_ms`` stays
+    ``reserve`` below the acceleration of the roll limit (module docstring)."""
+    v = _finite("groundspeed", groundspeed_ms, positive=True)
+    b = _finite("roll_limit_deg", roll_limit_deg)
+    if not 0.0 < b < 90.0:
+        raise InputError(f"roll_limit_deg must be between 0 and 90 degrees, got {b:g}")
+    r = _finite("reserve", reserve, nonneg=True)
+    return (1.0 + r) * (v * v + LOITER_OFFSET_ACCEL) / (GRAVITY_MSS * math.tan(math.radians(b)))
 
 
 def plan_turn_radius(airspeed_ms: float, bank_limit_deg: float, wind_ms=(0.0, 0.0), *,
                      margin: float = DEFAULT_BANK_MARGIN, l1_period_s: float = DEFAULT_L1_PERIOD_S,
-                     l1_damping: float = DEFAULT_L1_DAMPING) -> TurnRadius:
-    """Turn radius to plan with, from airspeed, bank limit, wind and the L1 tuning.
+                     l1_damping: float = DEFAULT_L1_DAMPING, roll_limit_deg: Optional[float] = None) -> TurnRadius:
+    """Turn radius to plan with, from airspeed, bank limit, wind, the L1 tuning and (optional) the
+    autopilot's roll limit (deg), which keeps the roll reserve (module docstring).
 
     >>> round(plan_turn_radius(22.0, 65.0).radius_m, 1)   # ArduPlane SITL: the L1 limit wins
     50.8
@@ -148,10 +174,10 @@ def plan_turn_radius(airspeed_ms: float, bank_limit_deg: float, wind_ms=(0.0, 0.
     gs = worst_case_groundspeed_ms(airspeed_ms, wind_ms)
     bank = bank_turn_radius_m(gs, bank_limit_deg)
     l1 = l1_trackable_radius_m(gs, l1_period_s, l1_damping)
+    roll = roll_reserve_radius_m(gs, roll_limit_deg) if roll_limit_deg is not None else 0.0
     with_margin = bank * (1.0 + m)
-    if with_margin >= l1:
-        return TurnRadius(with_margin, bank, l1, gs, "bank")
-    return TurnRadius(l1, bank, l1, gs, "l1")
+    best, which = max((with_margin, "bank"), (l1, "l1"), (roll, "roll"), key=lambda c: c[0])
+    return TurnRadius(best, bank, l1, gs, which, roll)
 
 
 def turn_radius_m(airspeed_ms: float, bank_limit_deg: float, wind_ms=(0.0, 0.0), **kwargs) -> float:

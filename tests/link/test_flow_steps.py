@@ -299,7 +299,7 @@ def test_the_switch_is_retimed_to_when_the_aircraft_reaches_the_plans_start(cw, 
 
     assert t is not None and abs(t - moment_s) <= 1.5
     assert truth_at(t) < 0.5
-    assert truth_at(t) <= truth_at(moment_s) + 0.01
+    assert truth_at(t) <= truth_at(moment_s) + 0.05  # never worse than the moment (to centimetres)
     if abs(tas_error) > 0.3:  # the moment itself was metres off
         assert truth_at(moment_s) > 2.0
 

@@ -63,7 +63,7 @@ def test_defaults_and_checks():
 
 
 def test_arcs_lsr_sequence_and_signs():
-    enc = encode_arcs(path_of("LSR", [60.0, 400.0, 90.0]))
+    enc = encode_arcs(path_of("LSR", [60.0, 300.0, 90.0]))
     cmds = [it.command for it in enc.mission.items]
     assert cmds == [WP, T18, WP, T18, WP, T18, T17]
     assert enc.roles == ("home", "arc", "straight-end", "arc", "arc-exit", "target-loiter", "hold-loiter")
@@ -281,3 +281,25 @@ def test_path_start_waypoint_before_a_first_line():
 def test_arcs_refused_for_px4():
     with pytest.raises(InputError, match="PX4"):
         encode_arcs(path_of("LSR", [60.0, 400.0, 90.0]), autopilot="px4")
+
+
+def test_a_long_straight_after_an_arc_is_anchored_on_the_planned_line():
+    """Reproduction (ArduPlane SITL, 8 m/s): ArduPlane tracks the leg after a loiter from where it
+    left it, so a first arc flown 36 m wide put the whole 1,043 m straight off, converging only at
+    its end (21 m RMS). A waypoint on the line 200 m past the arc ends that leg there."""
+    from loiterpath.mission.encode import ANCHOR_MIN_STRAIGHT_M, EXIT_TARGET_DISTANCE_M
+
+    path = path_of("LSR", [60.0, 1000.0, 90.0])
+    enc = encode_arcs(path)
+    assert enc.roles == ("home", "arc", "straight-anchor", "straight-end", "arc", "arc-exit", "target-loiter",
+                         "hold-loiter")
+    anchor = enc.mission.items[2]
+    ax, ay = (float(v) for v in FRAME.to_local(anchor.lat_deg, anchor.lon_deg))
+    x1, y1, th1 = path.junctions[1]  # the straight's start
+    along = (ax - x1) * math.cos(th1) + (ay - y1) * math.sin(th1)
+    across = -(ax - x1) * math.sin(th1) + (ay - y1) * math.cos(th1)
+    assert along == pytest.approx(EXIT_TARGET_DISTANCE_M, abs=0.01) and abs(across) < 0.01
+    assert anchor.param2 == pytest.approx(0.5 * EXIT_TARGET_DISTANCE_M, abs=1.0)  # onto the line half-way
+    # shorter straights keep the far end as the exit target
+    short = encode_arcs(path_of("LSR", [60.0, ANCHOR_MIN_STRAIGHT_M - 1.0, 90.0]))
+    assert "straight-anchor" not in short.roles

@@ -76,3 +76,21 @@ def test_bad_inputs(args, match):
 def test_wind_faster_than_airspeed_is_refused():
     with pytest.raises(InputError, match="wind"):
         plan_turn_radius(10.0, 30.0, (12.0, 0.0))
+
+
+def test_the_roll_reserve_binds_only_in_strong_wind():
+    """Reproduction (ArduPlane SITL, 8 m/s, roll limit 65 deg): a first arc planned at the L1
+    minimum (61.9 m) was flown at the roll limit for 3 s and left 34 m wide. With the autopilot's
+    roll limit given, the radius keeps 30 % of its acceleration in reserve."""
+    from loiterpath.mission.turn_radius import LOITER_OFFSET_ACCEL, ROLL_RESERVE, wind_from
+
+    calm = plan_turn_radius(23.5, 65.0, roll_limit_deg=65.0)
+    assert calm.limited_by == "l1" and calm.radius_m == plan_turn_radius(23.5, 65.0).radius_m
+    windy = plan_turn_radius(23.5, 65.0, wind_from(0.0, 8.0), roll_limit_deg=65.0)
+    gs = 31.5
+    assert windy.limited_by == "roll"
+    assert windy.radius_m == pytest.approx((1 + ROLL_RESERVE) * (gs * gs + LOITER_OFFSET_ACCEL)
+                                           / (9.80665 * math.tan(math.radians(65.0))))
+    assert 72.0 < windy.radius_m < 74.0 and windy.radius_m > plan_turn_radius(23.5, 65.0, wind_from(0.0, 8.0)).radius_m
+    # a planning bank limit alone (no autopilot roll limit) is unchanged
+    assert plan_turn_radius(22.0, 45.0).radius_m == pytest.approx(59.225, abs=0.01)
