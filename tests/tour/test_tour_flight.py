@@ -5,7 +5,6 @@ with its turns; transit cross-track within the single-sensor limits on every leg
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 
 import pytest
@@ -34,6 +33,32 @@ def _tour(start_en=START_EN, heading=0.0):
     lat, lon = _ll(*start_en)
     return make_tour_plan(start_lat=lat, start_lon=lon, start_alt_m=100.0, heading_deg=heading, sensors=sensors,
                           airspeed_ms=22.0, bank_limit_deg=45.0, home=HOME)
+
+
+def _takeoff_and_line(*north_m: float) -> tuple:
+    """Mission items: a takeoff at home, then waypoints on the line north through START_EN, at
+    ``north_m`` (m) from it, 100 m up."""
+    from loiterpath.mission.items import (
+        MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as F, MissionItem,
+    )
+
+    items = [MissionItem(MAV_CMD_NAV_TAKEOFF, frame=F, param1=15.0, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=100.0)]
+    for d in north_m:
+        lat, lon = _ll(START_EN[0], START_EN[1] + d)
+        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, frame=F, lat_deg=lat, lon_deg=lon, alt_m=100.0))
+    return tuple(items)
+
+
+def _take_off(link, mission) -> None:
+    """Upload ``mission`` (verified), start it in AUTO and arm."""
+    from loiterpath.demo import arm_with_retry
+    from loiterpath.link import request_telemetry, set_current, set_mode, upload
+
+    request_telemetry(link, 10.0)
+    assert upload(link, mission).verified
+    set_current(link, 1)
+    set_mode(link, "AUTO")
+    arm_with_retry(link, timeout_s=120.0, mode="AUTO")
 
 
 def _assert_flown(tour, report):
@@ -69,34 +94,21 @@ def test_tour_flown_on_the_embedded_simulator(tmp_path):
 def test_tour_flown_on_arduplane(arduplane_sitl, tmp_path):
     """Take off, fly a line to the tour's start pose (A -> B, heading north), then the tour."""
     from loiterpath.check.live import record_live
-    from loiterpath.demo import arm_with_retry
-    from loiterpath.link import connect, request_telemetry, set_current, set_mode, upload
-    from loiterpath.mission.items import (
-        MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, Mission, MissionItem,
-    )
+    from loiterpath.link import connect
+    from loiterpath.mission.items import Mission
 
     tour = _tour()
-    f = MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-    a, b = _ll(START_EN[0], START_EN[1] - 500.0), _ll(*START_EN)
-    lead = (MissionItem(MAV_CMD_NAV_TAKEOFF, frame=f, param1=15.0, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=100.0),
-            MissionItem(MAV_CMD_NAV_WAYPOINT, frame=f, lat_deg=a[0], lon_deg=a[1], alt_m=100.0),
-            MissionItem(MAV_CMD_NAV_WAYPOINT, frame=f, lat_deg=b[0], lon_deg=b[1], alt_m=100.0))
     items = tour.mission.items
-    mission = Mission((items[0],) + lead + items[1:], autopilot="ardupilot")
+    mission = Mission((items[0],) + _takeoff_and_line(-500.0, 0.0) + items[1:], autopilot="ardupilot")
     speedup = arduplane_sitl.speedup
     flight_s = 150.0 + tour.time_s * 1.15 + 60.0  # takeoff and the line, the tour, margin
     with connect(arduplane_sitl.connection_string, timeout_s=30.0) as link:
-        request_telemetry(link, 10.0)
-        assert upload(link, mission).verified
-        set_current(link, 1)
-        set_mode(link, "AUTO")
-        arm_with_retry(link, timeout_s=120.0, mode="AUTO")
+        _take_off(link, mission)
         log = record_live(link, flight_s / speedup + 10.0, download_mission=False,
                           tlog_path=tmp_path / "tour.tlog")
     report = check_tour(tour, log.track)
     plot_tour(tour, log.track, report, tmp_path / "tour.png")
     _assert_flown(tour, report)
-    _ = (math, time)
 
 
 @pytest.mark.sitl
@@ -106,30 +118,16 @@ def test_fly_tour_from_straight_flight_on_arduplane(arduplane_sitl_handover, tmp
     start in AUTO, ``fly_tour`` plans the tour for the hand-over moment, switches and checks it.
     Every visit in order and direction, and every leg within the single-sensor transit targets
     (RMS 5 m, max 15 m); measured at speed-up 5: legs 1.4-3.1 m RMS, 4.1-11.3 m max."""
-    from loiterpath.demo import arm_with_retry
     from loiterpath.fly_tour import fly_tour
-    from loiterpath.link import connect, request_telemetry, set_current, set_mode, upload
-    from loiterpath.mission.items import (
-        MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, Mission, MissionItem,
-    )
+    from loiterpath.link import connect
+    from loiterpath.mission.items import MAV_CMD_NAV_WAYPOINT, Mission, MissionItem
 
     sitl = arduplane_sitl_handover
     sensors = [Sensor(*_ll(*en), r, t, d, 100.0) for en, r, t, d in FIELD]
-    f = MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-
-    def wp(north_m):
-        lat, lon = _ll(START_EN[0], START_EN[1] + north_m)
-        return MissionItem(MAV_CMD_NAV_WAYPOINT, frame=f, lat_deg=lat, lon_deg=lon, alt_m=100.0)
-
     home = MissionItem(MAV_CMD_NAV_WAYPOINT, frame=0, lat_deg=HOME[0], lon_deg=HOME[1], alt_m=HOME[2])
-    line = Mission((home, MissionItem(MAV_CMD_NAV_TAKEOFF, frame=f, param1=15.0, lat_deg=HOME[0], lon_deg=HOME[1],
-                                      alt_m=100.0), wp(-1500.0), wp(-900.0), wp(3000.0)), autopilot="ardupilot")
+    line = Mission((home,) + _takeoff_and_line(-1500.0, -900.0, 3000.0), autopilot="ardupilot")
     with connect(sitl.connection_string, timeout_s=30.0) as link:
-        request_telemetry(link, 10.0)
-        assert upload(link, line).verified
-        set_current(link, 1)
-        set_mode(link, "AUTO")
-        arm_with_retry(link, timeout_s=120.0, mode="AUTO")
+        _take_off(link, line)
         deadline = time.monotonic() + 900.0 / sitl.speedup + 60.0
         while True:  # on the line north, lined up, 150 m before the tour's start point
             assert time.monotonic() < deadline, "ArduPlane did not line up on the line north"
