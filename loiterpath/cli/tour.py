@@ -22,8 +22,8 @@ example:
 
   Up to 12 sensors the order and directions are the proven optimum of the true tour length; above,
   OR-Tools on the cost matrix then local search on the true length. Up to 12, the order is then
-  chosen again on the legs as the autopilot flies them (exact up to 6, a local search above; 1 s). --end return flies back to
-  --return-to (default the start) and circles there. Outputs: .waypoints, .plan, .json (the tour),
+  chosen again on the legs as the autopilot flies them (exact up to 6, a local search above; 1 s).
+  --end return flies back to --return-to (default the start) and circles there. Outputs: .waypoints, .plan, .json (the tour),
   .geojson, .kml, .png.
 """
 
